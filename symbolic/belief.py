@@ -7,16 +7,17 @@ States are v = (o, J): an observation o and a position J of its support S.  Two 
   a; the memory phase (phase = 1) is the controller's choice rho of the next guess R'
   (ALGORITHM.md 6.8, item 5: a move of the controller, never of nature):
 
-      E_act = ~ph /\ ph' /\ rho = {} /\ member /\ trans(S, J, a, S', J') /\ Forced(S, r, a, S', r')
-      Forced = /\_k (r'[k] <=> \E J. r[J] /\ step(S, J, a, S', J' = k))     (F = Post(R, a) & Y')
-      E_mem = ph /\ ~ph' /\ member /\ S' = S /\ J' = J /\ r' = rho /\ a = 0 /\ Cons(S, r, rho)
-      Cons  = /\_k (r[k] => rho[k]) /\ (rho[k] => good_k(S))                  (F <= R' <= Y' & Good)
-      Dead  = ph /\ \/_k r[k] /\ ~good_k(S)                                   (F not inside Good)
+      E_act  = ~ph /\ ph' /\ rho = {} /\ member /\ trans(S, J, a, S', J') /\ Forced
+      Forced = /\_k (r'[k] <=> \E J. r[J] /\ step(S, J, a, S', J' = k))   (F = Post(R, a) & Y')
+      E_mem  = ph /\ ~ph' /\ member /\ S' = S /\ J' = J /\ r' = rho /\ a = 0 /\ Cons
+      Cons   = /\_k (r[k] => rho[k]) /\ (rho[k] => good_k(S))           (F <= R' <= Y' & Good)
+      Dead   = ph /\ \/_k r[k] /\ ~good_k(S)                                 (F not inside Good)
 
   A memory-phase observation is (S', F): the memory observations <Y, R, a, z> with the same
   Upd(Y, a, z) and forced set F are merged, an exact quotient (as in explicit/product.py).
-  It is dead (Cons is empty: no move) iff F is not inside Good.  The initial observation is the memory
-  observation ({q0}, {}): its choices are R0 <= {q0} & Good.  Targets T-hat = ~ph /\ r[J].
+  It is dead (Cons is empty: no move) iff F is not inside Good.  The initial observation is
+  the memory observation ({q0}, {}): its choices are R0 <= {q0} & Good.  Targets:
+  T-hat = ~ph /\ r[J].
 * :func:`support_product`, the (state, support) product of ALGORITHM.md 8.2: o = S, moves
   are the actions, E = member /\ trans; targets are a base predicate.
 
@@ -31,9 +32,9 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 
 from . import bits, ops
-from .ops import Relation
 from .backend import Bdd
 from .fixpoints import reachable
+from .ops import Relation
 from .supports import SupportLayout, set_image
 
 
@@ -43,11 +44,11 @@ class BeliefPomdp:
 
     ``obs_groups`` are the observation's groups, ``layout.position`` the hidden one; the
     ``*_vars`` are quantification sets, ``to_next``/``from_next`` prime and unprime the state
-    groups.  ``edges`` = E(v, alpha, v'), ``moves`` = Gamma(o, alpha), ``dead`` the
-    observations without a move, ``member`` =
-    "J is a position of o's support", ``observations`` the reachable observations,
-    ``states`` their states, ``next_observations`` the primed copy of ``observations``,
-    ``initial`` the initial observation, ``target`` the targets.
+    groups.  ``edges`` = E(v, alpha, v') (a disjunction of relations), ``moves`` =
+    Gamma(o, alpha), ``dead`` the observations without a move, ``member`` = "J is a position
+    of o's support", ``observations`` the reachable observations (found in ``rounds``
+    forward steps), ``states`` their states, ``next_observations`` the primed copy of
+    ``observations``, ``initial`` the initial observation, ``target`` the targets.
     """
 
     layout: SupportLayout
@@ -88,6 +89,8 @@ class BeliefPomdp:
 def _product(layout: SupportLayout, guesses: bool, obs_groups: tuple[str, ...],
              move_groups: tuple[str, ...], edges: tuple[Relation, ...], moves: Bdd,
              dead: Bdd, initial: Bdd, target: Bdd) -> BeliefPomdp:
+    """The product with its reachable observations (``initial`` stands in for the sets that
+    the forward fixpoint computes)."""
     enc = layout.enc
     state_groups = obs_groups + (layout.position,)
     skeleton = BeliefPomdp(

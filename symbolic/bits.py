@@ -10,7 +10,7 @@ branching point instead of one per value and bit.
 from __future__ import annotations
 
 from bisect import bisect_left
-from collections.abc import Iterable, Iterator, Sequence
+from collections.abc import Iterable, Sequence
 
 from .backend import Bdd, Manager
 
@@ -109,13 +109,16 @@ def positions(value: int, width: int) -> frozenset[int]:
     return frozenset(k for k in range(width) if value >> (width - 1 - k) & 1)
 
 
-def expand(cube: dict[str, bool], names: Sequence[str]) -> Iterator[int]:
+def expand(cube: dict[str, bool], names: Sequence[str]) -> list[int]:
     """Every integer of the group compatible with a partial assignment (free bits both ways)."""
-    values = [0]
-    for name in names:
+    value, free = 0, []
+    for i, name in enumerate(reversed(names)):
         bit = cube.get(name)
         if bit is None:
-            values = [v << 1 | b for v in values for b in (0, 1)]
-        else:
-            values = [v << 1 | bit for v in values]
-    return iter(values)
+            free.append(1 << i)
+        elif bit:
+            value |= 1 << i
+    values = [value]
+    for weight in free:
+        values += [v | weight for v in values]
+    return values

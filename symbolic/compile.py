@@ -49,8 +49,8 @@ def compile_explicit(g: ExplicitPomdp, backend: str | None = None,
     """G on a fresh manager (``backend`` "cudd" or "autoref", default CUDD when installed).
 
     CUDD's dynamic reordering is off by default: the declared order (BDD.md 6.1) is already
-    the good one for these encodings, and sifting the large tables of the hybrid layout cost
-    ten times the whole run on the paper's Maze models.
+    the good one for these encodings, and sifting made the pipeline 5 to 10 times slower on
+    the paper's Maze A (hybrid layout) and 5x5 grid (full layout).
     """
     enc = Encoding(new_bdd(backend, reordering))
     enc.declare([("a", bits.width_of(len(g.actions)), False)])

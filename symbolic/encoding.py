@@ -28,16 +28,18 @@ class Group:
 
     name: str
     names: tuple[str, ...]
-    primed: bool
+    primed_names: tuple[str, ...] | None
 
     @property
     def width(self) -> int:
         return len(self.names)
 
     def bits(self, primed: bool = False) -> tuple[str, ...]:
-        if primed and not self.primed:
+        if not primed:
+            return self.names
+        if self.primed_names is None:
             raise ValueError(f"group {self.name} has no primed copy")
-        return tuple(n + PRIME for n in self.names) if primed else self.names
+        return self.primed_names
 
 
 class Encoding:
@@ -53,13 +55,14 @@ class Encoding:
         for name, width, primed in block:
             if name in self.groups:
                 raise ValueError(f"group {name} is already declared")
-            new.append(Group(name, tuple(f"{name}_{i}" for i in range(width)), primed))
+            names = tuple(f"{name}_{i}" for i in range(width))
+            new.append(Group(name, names, tuple(n + PRIME for n in names) if primed else None))
         order, pairs = [], []
         for i in range(max((g.width for g in new), default=0)):
             for g in new:
                 if i < g.width:
                     order.append(g.names[i])
-                    if g.primed:
+                    if g.primed_names is not None:
                         order.append(g.names[i] + PRIME)
                         pairs.append(g.names[i])
         self.bdd.declare(*order)
@@ -106,13 +109,13 @@ class Encoding:
         chosen = set(members)
         return self.bdd.cube({b: k in chosen for k, b in enumerate(self.bits(name, primed))})
 
-    def decode(self, cube: dict[str, bool], name: str, primed: bool = False) -> Iterator[int]:
+    def decode(self, cube: dict[str, bool], name: str, primed: bool = False) -> list[int]:
         """The integers of a group that a (partial) assignment allows."""
         return bits.expand(cube, self.bits(name, primed))
 
     def rows(self, u: Bdd, columns: Sequence[str | tuple[str, bool]]) -> Iterator[tuple[int, ...]]:
         """The satisfying values of ``u`` as tuples of integers, one per column (a group name,
         or (name, primed)).  ``u`` must depend on these columns only."""
-        spec = [(c, False) if isinstance(c, str) else c for c in columns]
+        spec = [self.bits(c) if isinstance(c, str) else self.bits(*c) for c in columns]
         for cube in cubes(u):
-            yield from product(*(list(self.decode(cube, name, primed)) for name, primed in spec))
+            yield from product(*(bits.expand(cube, names) for names in spec))

@@ -49,9 +49,9 @@ times slower)."""
 class SupportLayout:
     """Supports of ``base`` in one layout (see the module docstring for the relations).
 
-    ``describe(values)`` takes the values of the support groups ``support`` (as
-    ``Encoding.rows`` decodes them) and returns the support's observation and its states by
-    position.
+    ``rounds`` is the number of breadth-first layers of supports.  ``describe(values)`` takes
+    the values of the support groups ``support`` (as ``Encoding.rows`` decodes them) and
+    returns the support's observation and its states by position.
     """
 
     name: str
@@ -193,9 +193,9 @@ def hybrid_layout(base: SymbolicPomdp, marks: Mapping[str, Bdd],
 
     [q0] = enc.rows(base.initial, h)
     supports: list[tuple[StateCode, ...]] = [(q0,)]
-    index = {(q0,): 0}
+    index, depth = {(q0,): 0}, [1]                         # depth: breadth-first layer
     moves: list[list[list[list[tuple[int, int]]]]] = []   # moves[b][i][a] = [(b', i'), ...]
-    for support in supports:                               # grows: breadth-first
+    for here, support in enumerate(supports):              # grows: breadth-first
         nexts = []
         for a in range(base.num_actions):
             pieces: dict[int, set[StateCode]] = {}
@@ -207,6 +207,7 @@ def hybrid_layout(base: SymbolicPomdp, marks: Mapping[str, Bdd],
                 b = index.setdefault(piece, len(supports))
                 if b == len(supports):
                     supports.append(piece)
+                    depth.append(depth[here] + 1)
                 where.update({t: (b, i) for i, t in enumerate(piece)})
             nexts.append(where)
         moves.append([[[nexts[a][t] for t in succ(q)[a]] for a in range(base.num_actions)]
@@ -244,4 +245,4 @@ def hybrid_layout(base: SymbolicPomdp, marks: Mapping[str, Bdd],
     return SupportLayout("hybrid", base, ("b",), "i", width, member, step, (step,), marked,
                          enc.eq("b", 0) & enc.eq("i", 0), bits.less_than(bdd, b_bits,
                                                                           len(supports)),
-                         len(supports), width, 0, describe)
+                         len(supports), width, depth[-1], describe)

@@ -87,18 +87,35 @@ def test_sizes_equal_the_explicit_engines(name: str, layout_name: str) -> None:
         agree(g, layout_name, method)
 
 
+# Measured wall times (s) of solve_symbolic on the Table 1 rows, on a shared 2-core machine.
+# hybrid: every row within 12 s, the Maze A and Maze B rows above 2 s.
+# full: under 2 s for the rows below; 4-100 s for the others, except those in FULL_OUT_OF_REACH.
+SLOW_HYBRID = ("Maze1/", "Maze2/")
+FAST_FULL = ("Space_shuttle/", "Cheese maze", "4x4_grid/", "Hallway/hallwayAut1.txt",
+             "Hallway/hallwayAut4.txt", "Hallway2/hallway2Aut1.txt", "Maze3/maze3Aut1.txt",
+             "Maze3/maze3Aut5.txt")
+FULL_OUT_OF_REACH = ("RockSample/RS4_2_4.txt", "RockSample/RS4_3_3.txt", "RockSample/RS4_3_4.txt",
+                     "Maze1/maze1Aut2.txt", "Maze1/maze1Aut3.txt", "Maze1/maze1Aut4.txt",
+                     "Maze1/maze1Aut5.txt", "Maze2/maze2Aut2.txt", "Maze2/maze2Aut3.txt",
+                     "Maze2/maze2Aut5.txt")
+
+
 def _table1_params() -> list:
-    """Every Table 1 row with both layouts; rows slower than a few seconds are marked slow
-    (measured: hybrid up to 12 s on the Maze rows; full up to minutes, or out of reach where
-    the observation classes are large: K bits per support grow with the class size)."""
-    slow_hybrid = {"Maze1", "Maze2"}
-    fast_full = {"Space_shuttle", "Cheese maze 11 states", "Cheese maze 23 states", "Hallway",
-                 "Hallway2", "4x4_grid"}
+    """Every Table 1 row with both layouts; rows slower than a few seconds are marked slow.
+
+    The full layout keeps K bits per support, K the largest observation class (up to 3185
+    positions here), and its relations grow with the spread of successor positions; on the
+    rows of FULL_OUT_OF_REACH it did not finish within 120 s, so only the hybrid layout runs
+    them.
+    """
     params = []
     for row in ROWS:
-        folder = row["file"].split("/")[0]
+        file = row["file"]
         for name in LAYOUTS:
-            slow = folder in slow_hybrid if name == "hybrid" else folder not in fast_full
+            slow = (file.startswith(SLOW_HYBRID) if name == "hybrid"
+                    else not file.startswith(FAST_FULL))
+            if name == "full" and file.startswith(FULL_OUT_OF_REACH):
+                continue
             params.append(pytest.param(row, name, id=f"{row['case_study']}-{row['row']}-{name}",
                                        marks=[pytest.mark.slow] if slow else []))
     return params
@@ -283,6 +300,14 @@ def test_layouts_enumerate_the_explicit_supports(name: str, layout_name: str) ->
     assert found == {frozenset(names[q] for q in range(len(names)) if y >> q & 1)
                      for y in expected.pomdp.reachable_supports()}
     assert supports.num_supports == len(found)
+    layer, layers = {1 << expected.pomdp.initial}, 0
+    seen = set(layer)
+    while layer:
+        layers += 1
+        layer = {nxt for y in layer for a in range(len(g.actions))
+                 for _, nxt in expected.pomdp.updates(y, a)} - seen
+        seen |= layer
+    assert supports.rounds == layers
 
 
 @pytest.mark.parametrize("layout_name", LAYOUTS)
