@@ -20,15 +20,15 @@ from __future__ import annotations
 import argparse
 import csv
 import json
-import os
 import platform
 import re
 import statistics
-import subprocess
 import sys
 import tempfile
 import time
 from pathlib import Path
+
+from runner import OK, TIMEOUT, last_line, run_process
 
 HERE = Path(__file__).resolve().parent
 MODELS = HERE.parents[1] / "shared" / "external-models"
@@ -157,18 +157,14 @@ def measure_storm(path: Path, constants: str) -> dict[str, object]:
 
 
 def run_once(file: str, constants: str, timeout: float) -> dict[str, object]:
-    """One subprocess measurement."""
-    env = dict(os.environ, PYTHONHASHSEED="0")
+    """One subprocess measurement (runner.py: PYTHONHASHSEED fixed, killed at the limit)."""
     command = [sys.executable, str(Path(__file__).resolve()), "--one", file, constants]
-    try:
-        proc = subprocess.run(command, capture_output=True, timeout=timeout, env=env,
-                              cwd=HERE.parent)
-    except subprocess.TimeoutExpired:
+    proc = run_process(command, timeout_s=timeout, cwd=HERE.parent, ok_codes=(0,))
+    if proc.status == TIMEOUT and proc.returncode is None:
         return {"status": f"timeout ({timeout:g} s)"}
-    if proc.returncode != 0:
-        return {"status": "error: " + proc.stderr.decode(errors="replace").strip()
-                .splitlines()[-1][:80]}
-    return json.loads(proc.stdout.decode().strip().splitlines()[-1])
+    if proc.status != OK:
+        return {"status": "error: " + last_line(proc.stderr)[:80]}
+    return json.loads(proc.stdout.strip().splitlines()[-1])
 
 
 def measure(file: str, constants: str, args: argparse.Namespace) -> dict[str, object]:

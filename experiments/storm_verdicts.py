@@ -22,13 +22,10 @@ from __future__ import annotations
 
 import argparse
 import csv
-import json
 import os
 import platform
-import subprocess
 import sys
 import tempfile
-import time
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
@@ -38,6 +35,8 @@ sys.path[:0] = [str(ROOT), str(ROOT / "tests")]
 from test_storm_verdicts import (CAV21_STORM_LOG, REFUSED, ROWS, STORM_MISSES,  # noqa: E402
                                  TIMEOUT, Row, StormRun, storm_answers, storm_path)
 
+from runner import TIMEOUT as RUN_TIMEOUT, Job, run_check  # noqa: E402
+
 MODELS = ROOT.parent / "shared" / "external-models"
 RESULTS = HERE / "results"
 COLUMNS = ["file", "constants", "property", "source", "states", "ours", "controller_checked",
@@ -46,20 +45,14 @@ COLUMNS = ["file", "constants", "property", "source", "states", "ours", "control
 
 
 def ours(row: Row, timeout: float) -> tuple[dict | None, float, str]:
-    """Our CLI in a subprocess: (result object or None, seconds, status)."""
-    command = [sys.executable, "-m", "frontend.cli", "check", str(MODELS / row.file),
-               "--prop", row.prop, "--json", "--quiet", "--timeout", f"{timeout:g}",
-               *row.options]
-    if row.constants:
-        command += ["--const", row.constants]
-    start = time.perf_counter()
-    proc = subprocess.run(command, capture_output=True, text=True, cwd=ROOT)
-    seconds = time.perf_counter() - start
-    if proc.returncode == 3:
-        return None, seconds, f"timeout ({timeout:g} s)"
-    if proc.returncode not in (0, 1):
-        return None, seconds, "error: " + (proc.stderr.strip().splitlines() or ["?"])[-1]
-    return json.loads(proc.stdout), seconds, "ok"
+    """Our CLI in a subprocess (runner.py, no memory limit): (result object or None, seconds,
+    status)."""
+    constants = ("--const", row.constants) if row.constants else ()
+    job = Job(row.file, MODELS / row.file, ("--prop", row.prop, *row.options, *constants),
+              timeout_s=timeout, memory_mb=None)
+    run = run_check(job)
+    status = f"timeout ({timeout:g} s)" if run.status == RUN_TIMEOUT else run.status
+    return run.result, run.wall_s, status
 
 
 def measure(row: Row, args: argparse.Namespace, workdir: Path) -> dict[str, object]:

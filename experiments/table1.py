@@ -1,131 +1,371 @@
-"""Table 1 of the seed paper, re-run with the explicit engine on the paper's own PPS files.
+"""Table 1 of the seed paper: both engines, on the paper's PPS files and on our PRISM models.
 
-Each row runs ``almostsure check FILE --json`` in its own subprocess, with a wall-clock time
-limit and an address-space limit, ``--repeat`` times; the table reports medians.  Solver time
-is everything after parsing: reduction, supports, product, fixpoints, controller extraction
-and the independent check.  Writes ``results/table1_explicit.csv`` and ``.md``.
+Every row of ``table1_rows.csv`` (the 43 rows of the paper's Table 1) is run with every engine
+of ``--engines`` on every input of ``--inputs``: ``pps``, the authors' file
+(``shared/external-models/pps-icra15/``), and ``prism``, our PRISM model of the case study
+with its objective (column ``prism_args``: the model, then ``--props``/``--property``,
+``--const`` or ``--parity``; empty where ``models/prism`` has no model of the row yet).  Each
+run is ``almostsure check ... --json`` in its own subprocess with a time and a memory limit
+(``runner.py``), ``--repeat`` times; the tables report medians.
 
-    python experiments/table1.py [--timeout 60] [--memory-mb 8000] [--repeat 3]
+Writes, under ``--out`` (default ``results/``): ``table1.csv`` (one line per row, input and
+engine), ``table1.md`` (times and verdicts, totals, sizes) and ``table1_time_vs_size.png``
+(time against product size, log-log).  An engine may carry a belief layout:
+``--engines explicit,symbolic:full``.
+
+    python experiments/table1.py [--timeout 60] [--memory-mb 8000] [--repeat 3] [--jobs N]
+        [--dask ADDRESS] [--rows TEXT ...] [--engines explicit,symbolic] [--inputs pps,prism]
+        [--out DIR]
 """
 
 from __future__ import annotations
 
 import argparse
 import csv
-import json
+import datetime
 import os
-import resource
-import statistics
-import subprocess
+import platform
+import shlex
 import sys
 import time
+from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))
+
+import plot  # noqa: E402
+from runner import ROOT, Job, Outcome, add_arguments, executor_from_args, run_jobs  # noqa: E402
+
 ROWS_FILE = HERE / "table1_rows.csv"
-PPS_DIR = HERE.parents[1] / "shared" / "external-models" / "pps-icra15"
-RESULTS = HERE / "results"
-COLUMNS = ["case_study", "row", "paper_time_s", "time_s", "solver_s", "ratio_ours_paper",
-           "verdict", "states", "reduced_states", "supports", "max_support", "product_states",
-           "controller_nodes", "controller_checked", "peak_rss_mb", "file"]
+PPS_DIR = ROOT.parent / "shared" / "external-models" / "pps-icra15"
+INPUTS = ("pps", "prism")
+NO_MODEL = "no PRISM model"
+PLOT_NAME = "table1_time_vs_size.png"
+SIZES = ("states", "reduced_states", "supports", "max_support", "product_states",
+         "bdd_peak_nodes")
+COLUMNS = ["case_study", "row", "paper_time_s", "input", "engine", "status", "verdict",
+           "time_s", "solver_s", "wall_s", "ratio_ours_paper", "ratio_symbolic_explicit",
+           "verdicts_agree", *SIZES, "controller_nodes", "controller_checked", "method",
+           "peak_rss_mb", "runs", "command"]
+
+Row = dict[str, str]
+Record = dict[str, Any]
 
 
-def run_once(file: Path, timeout: float, memory_mb: int) -> tuple[dict | None, str]:
-    """One subprocess run: (result object or None, status)."""
-    def limit_memory() -> None:
-        limit = memory_mb * 1024 * 1024
-        resource.setrlimit(resource.RLIMIT_AS, (limit, limit))
-
-    env = dict(os.environ, PYTHONHASHSEED="0")
-    command = [sys.executable, "-m", "frontend.cli", "check", str(file), "--json"]
-    proc = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            preexec_fn=limit_memory, env=env, cwd=HERE.parent)
-    try:
-        out, err = proc.communicate(timeout=timeout)
-    except subprocess.TimeoutExpired:
-        proc.kill()
-        proc.communicate()
-        return None, f"timeout ({timeout:g} s)"
-    if proc.returncode not in (0, 1):
-        return None, "error: " + err.decode(errors="replace").strip().splitlines()[-1]
-    return json.loads(out), "ok"
+# ---- rows and jobs ---------------------------------------------------------------------------
 
 
-def measure(row: dict[str, str], args: argparse.Namespace) -> dict[str, object]:
-    runs, status = [], "ok"
-    for _ in range(args.repeat):
-        result, status = run_once(PPS_DIR / row["file"], args.timeout, args.memory_mb)
-        if result is None:
-            break
-        runs.append(result)
-    record: dict[str, object] = {"case_study": row["case_study"], "row": row["row"],
-                                 "paper_time_s": float(row["paper_time_s"]), "file": row["file"]}
-    if not runs:
-        record["verdict"] = status
-        return record
-    last = runs[-1]
-    total = statistics.median(r["time_s"] for r in runs)
-    solver = statistics.median(r["time_s"] - r["times_s"]["parse"] for r in runs)
-    record.update({key: last[key] for key in ("verdict", "states", "reduced_states", "supports",
-                                               "max_support", "product_states",
-                                               "controller_nodes", "controller_checked")})
-    record.update(time_s=round(total, 4), solver_s=round(solver, 4),
-                  peak_rss_mb=max(r["peak_rss_mb"] for r in runs),
-                  ratio_ours_paper=round(total / float(row["paper_time_s"]), 4))
-    return record
-
-
-def write_tables(records: list[dict[str, object]], args: argparse.Namespace,
-                 wall: float) -> None:
-    RESULTS.mkdir(exist_ok=True)
-    with (RESULTS / "table1_explicit.csv").open("w", newline="", encoding="utf-8") as out:
-        writer = csv.DictWriter(out, COLUMNS)
-        writer.writeheader()
-        writer.writerows(records)
-    solved = [r for r in records if isinstance(r.get("verdict"), bool)]
-    solver_total = sum(float(r["solver_s"]) for r in solved)
-    paper_total = sum(float(r["paper_time_s"]) for r in records)
-    slowest = max(solved, key=lambda r: float(r["solver_s"]))
-    shown = [c for c in COLUMNS if c != "file"]
-    lines = [
-        "# Table 1, explicit engine, on the paper's PPS files",
-        "",
-        f"Medians of {args.repeat} runs per row, one subprocess each (timeout {args.timeout:g} s, "
-        f"memory limit {args.memory_mb} MB), `python experiments/table1.py`. "
-        "time_s: whole run including parsing; solver_s: reduction, supports, product, "
-        "fixpoints, controller extraction and independent check. "
-        "peak_rss_mb: peak resident memory of the subprocess (Python included).",
-        "",
-        f"Rows solved: {len(solved)} of {len(records)}. Solver time, all rows: "
-        f"{solver_total:.2f} s (paper: {paper_total:.1f} s). Slowest row: "
-        f"{slowest['case_study']} {slowest['row']} ({float(slowest['solver_s']):.2f} s). "
-        f"Wall time of the benchmark: {wall:.0f} s.",
-        "",
-        "| " + " | ".join(shown) + " |",
-        "|" + "---|" * len(shown),
-    ]
-    for r in records:
-        lines.append("| " + " | ".join(str(r.get(c, "")) for c in shown) + " |")
-    (RESULTS / "table1_explicit.md").write_text("\n".join(lines) + "\n", encoding="utf-8")
-
-
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--timeout", type=float, default=60.0, help="seconds per run")
-    parser.add_argument("--memory-mb", type=int, default=8000, help="address-space limit")
-    parser.add_argument("--repeat", type=int, default=3, help="runs per row (median)")
-    args = parser.parse_args()
-    if not PPS_DIR.is_dir():
-        sys.exit(f"table1: {PPS_DIR} not found (shared/external-models next to the repository)")
+def load_rows(filters: Sequence[str] = ()) -> list[Row]:
+    """The rows of ``table1_rows.csv`` whose "case study row" or file contains one of
+    ``filters`` (case-insensitive; all rows if none)."""
     rows = list(csv.DictReader(ROWS_FILE.open(encoding="utf-8")))
-    records, start = [], time.perf_counter()
-    for i, row in enumerate(rows, 1):
-        record = measure(row, args)
-        records.append(record)
-        print(f"[{i:2}/{len(rows)}] {row['case_study']:18} {row['row']:26} "
-              f"verdict={record.get('verdict')} solver={record.get('solver_s')} s",
-              file=sys.stderr, flush=True)
-    write_tables(records, args, time.perf_counter() - start)
+    wanted = [f.lower() for f in filters]
+    return [r for r in rows if not wanted or any(
+        w in f"{r['case_study']} {r['row']}".lower() or w in r["file"].lower() for w in wanted)]
+
+
+def split_engine(spec: str) -> tuple[str, str | None]:
+    """``symbolic:full`` -> (``symbolic``, ``full``); ``explicit`` -> (``explicit``, None)."""
+    engine, _, layout = spec.partition(":")
+    return engine, layout or None
+
+
+def make_job(row: Row, source: str, spec: str, args: argparse.Namespace) -> Job | None:
+    """The job of ``row`` on input ``source`` with engine ``spec`` (None: no PRISM model)."""
+    if source == "pps":
+        model, options = PPS_DIR / row["file"], []
+    elif row["prism_args"]:
+        first, *options = shlex.split(row["prism_args"])
+        model = ROOT / first
+    else:
+        return None
+    engine, layout = split_engine(spec)
+    return Job(f"{row['case_study']} {row['row']} {source}", model, tuple(options), engine,
+               layout, args.timeout, args.memory_mb)
+
+
+def plan(rows: Sequence[Row], args: argparse.Namespace) -> list[tuple[int, str, str, Job | None]]:
+    """(row index, input, engine, job) for every cell of the table, row by row."""
+    return [(i, source, spec, make_job(row, source, spec, args))
+            for i, row in enumerate(rows) for source in args.inputs for spec in args.engines]
+
+
+# ---- records ---------------------------------------------------------------------------------
+
+
+def status_text(outcome: Outcome | None, args: argparse.Namespace) -> str:
+    """``ok``, ``timeout (60 s)``, ``memory (8000 MB)``, ``error: ...`` or no PRISM model."""
+    if outcome is None:
+        return NO_MODEL
+    return {"timeout": f"timeout ({args.timeout:g} s)",
+            "memory": f"memory ({args.memory_mb} MB)"}.get(outcome.status, outcome.status)
+
+
+def record(row: Row, source: str, spec: str, outcome: Outcome | None,
+           args: argparse.Namespace) -> Record:
+    """One line of table1.csv (ratios and agreement are filled in by :func:`compare`)."""
+    rec: Record = {"case_study": row["case_study"], "row": row["row"],
+                   "paper_time_s": float(row["paper_time_s"]), "input": source, "engine": spec,
+                   "status": status_text(outcome, args)}
+    if outcome is None:
+        return rec
+    rec["command"] = shlex.join([_shown_path(outcome.job.model), *outcome.job.args])
+    if not outcome.ok or outcome.result is None:
+        return rec
+    result = outcome.result
+    rec.update({key: result.get(key) for key in (*SIZES, "verdict", "controller_nodes",
+                                                  "controller_checked", "method")})
+    rec.update(time_s=outcome.time_s, solver_s=outcome.solver_s, wall_s=outcome.wall_s,
+               peak_rss_mb=outcome.peak_rss_mb, runs=outcome.runs,
+               ratio_ours_paper=_ratio(outcome.time_s, rec["paper_time_s"]))
+    return rec
+
+
+def _shown_path(path: Path) -> str:
+    """``path`` relative to the repository (``../shared/...`` beside it) if it is inside."""
+    for base, prefix in ((ROOT, ""), (ROOT.parent, "../")):
+        if path.is_relative_to(base):
+            return prefix + str(path.relative_to(base))
+    return str(path)
+
+
+def _ratio(a: float | None, b: float | None) -> float | None:
+    return round(a / b, 4) if a is not None and b else None
+
+
+def compare(records: list[Record]) -> None:
+    """Fill in ratio_symbolic_explicit (against explicit on the same row and input) and
+    verdicts_agree (over all inputs and engines of the row)."""
+    by_row: dict[tuple[str, str], list[Record]] = {}
+    for rec in records:
+        by_row.setdefault((rec["case_study"], rec["row"]), []).append(rec)
+    for group in by_row.values():
+        verdicts = {rec["verdict"] for rec in group if rec.get("verdict") is not None}
+        explicit = {rec["input"]: rec.get("time_s") for rec in group if rec["engine"] == "explicit"}
+        for rec in group:
+            rec["verdicts_agree"] = len(verdicts) <= 1 if verdicts else None
+            if rec["engine"] != "explicit":
+                rec["ratio_symbolic_explicit"] = _ratio(rec.get("time_s"),
+                                                        explicit.get(rec["input"]))
+
+
+def run_table(rows: Sequence[Row], args: argparse.Namespace) -> list[Record]:
+    """Run every cell of the table; its records, in table order."""
+    cells = plan(rows, args)
+    jobs = [job for *_, job in cells if job is not None]
+    executor = executor_from_args(args)
+    try:
+        outcomes = iter(run_jobs(jobs, args.repeat, executor))
+    finally:
+        executor.close()
+    records = [record(rows[i], source, spec, next(outcomes) if job else None, args)
+               for i, source, spec, job in cells]
+    compare(records)
+    return records
+
+
+# ---- output ----------------------------------------------------------------------------------
+
+
+def write_csv(records: Sequence[Record], path: Path) -> None:
+    """table1.csv: one line per row, input and engine."""
+    with path.open("w", newline="", encoding="utf-8") as out:
+        writer = csv.DictWriter(out, COLUMNS, lineterminator="\n")
+        writer.writeheader()
+        writer.writerows({key: rec.get(key, "") for key in COLUMNS} for rec in records)
+
+
+def _cell(value: Any) -> str:
+    """A Markdown table cell."""
+    if value is None or value == "":
+        return "-"
+    if isinstance(value, bool):
+        return "YES" if value else "NO"
+    if isinstance(value, float):
+        return f"{value:.3g}" if abs(value) < 1000 else f"{value:.0f}"
+    return str(value).replace("|", "\\|")
+
+
+def _time_cell(rec: Record) -> str:
+    """The time of a record, or why there is none (errors are footnoted)."""
+    if rec.get("time_s") is not None:
+        return _cell(rec["time_s"])
+    return "error" if rec["status"].startswith("error") else rec["status"]
+
+
+def _verdict_cell(group: Sequence[Record]) -> str:
+    """The row's verdict, or DISAGREE with every verdict."""
+    done = [rec for rec in group if rec.get("verdict") is not None]
+    if not done:
+        return "-"
+    if all(rec["verdicts_agree"] for rec in done):
+        return _cell(done[0]["verdict"])
+    return "**DISAGREE** " + ", ".join(f"{r['input']}/{r['engine']} {_cell(r['verdict'])}"
+                                      for r in done)
+
+
+def _table(header: Sequence[str], lines: Sequence[Sequence[str]]) -> list[str]:
+    return ["| " + " | ".join(header) + " |", "|" + "---|" * len(header),
+            *("| " + " | ".join(line) + " |" for line in lines)]
+
+
+def _groups(records: Sequence[Record]) -> list[list[Record]]:
+    """The records row by row, in table order."""
+    groups: dict[tuple[str, str], list[Record]] = {}
+    for rec in records:
+        groups.setdefault((rec["case_study"], rec["row"]), []).append(rec)
+    return list(groups.values())
+
+
+def times_table(records: Sequence[Record], args: argparse.Namespace) -> list[str]:
+    """One line per row: paper time, our time per input and engine, verdict, ratios."""
+    cells = [(source, spec) for source in args.inputs for spec in args.engines]
+    others = [spec for spec in args.engines if spec != "explicit"]
+    ratios = [(source, spec) for source in args.inputs for spec in others
+              if "explicit" in args.engines]
+    header = ["case study", "row", "paper s", *(f"{s} {e} s" for s, e in cells), "verdict",
+              *(f"{e}/explicit {s}" for s, e in ratios),
+              *(f"{e} pps/paper" for e in args.engines if "pps" in args.inputs)]
+    lines = []
+    for group in _groups(records):
+        at = {(rec["input"], rec["engine"]): rec for rec in group}
+        lines.append([group[0]["case_study"], group[0]["row"], _cell(group[0]["paper_time_s"]),
+                      *(_time_cell(at[c]) for c in cells), _verdict_cell(group),
+                      *(_cell(at[c].get("ratio_symbolic_explicit")) for c in ratios),
+                      *(_cell(at["pps", e].get("ratio_ours_paper"))
+                        for e in args.engines if "pps" in args.inputs)])
+    return _table(header, lines)
+
+
+def sizes_table(records: Sequence[Record], args: argparse.Namespace) -> list[str]:
+    """One line per row and input: sizes (from the first engine that reports each) and the
+    largest peak RSS over the engines."""
+    header = ["case study", "row", "input", *(s.replace("_", " ") for s in SIZES),
+              "controller nodes", "peak RSS MB"]
+    lines = []
+    for group in _groups(records):
+        for source in args.inputs:
+            recs = [rec for rec in group if rec["input"] == source]
+            if recs[0]["status"] == NO_MODEL:
+                continue
+            first = {key: next((r[key] for r in recs if r.get(key) is not None), None)
+                     for key in (*SIZES, "controller_nodes")}
+            rss = max((r["peak_rss_mb"] for r in recs if r.get("peak_rss_mb")), default=None)
+            lines.append([recs[0]["case_study"], recs[0]["row"], source,
+                          *(_cell(first[key]) for key in (*SIZES, "controller_nodes")),
+                          _cell(rss)])
+    return _table(header, lines)
+
+
+def totals(records: Sequence[Record], args: argparse.Namespace) -> list[str]:
+    """Per input and engine: rows solved, timeouts and the other failures, total times."""
+    lines = []
+    for source in args.inputs:
+        for spec in args.engines:
+            recs = [r for r in records if (r["input"], r["engine"]) == (source, spec)
+                    and r["status"] != NO_MODEL]
+            solved = [r for r in recs if r.get("time_s") is not None]
+            timeouts = len([r for r in recs if r["status"].startswith("timeout")])
+            lines.append([source, spec, f"{len(solved)} of {len(recs)}", str(timeouts),
+                          str(len(recs) - len(solved) - timeouts),
+                          f"{sum(r['solver_s'] for r in solved):.2f}",
+                          f"{sum(r['time_s'] for r in solved):.2f}",
+                          f"{sum(r['paper_time_s'] for r in solved):.1f}"])
+    return _table(["input", "engine", "solved", "timeouts", "other failures", "solver s",
+                   "total s", "paper s (same rows)"], lines)
+
+
+def footnotes(records: Sequence[Record]) -> list[str]:
+    """The error messages (with the cells that gave each), and the rows whose verdicts
+    disagree."""
+    errors: dict[str, list[str]] = {}
+    for r in records:
+        if r["status"].startswith("error"):
+            errors.setdefault(r["status"], []).append(
+                f"{r['case_study']} {r['row']} {r['input']}/{r['engine']}")
+    notes = [f"- {_cell(message)}: {', '.join(cells)}" for message, cells in errors.items()]
+    disagree = sorted({f"{r['case_study']} {r['row']}" for r in records
+                       if r.get("verdicts_agree") is False})
+    if disagree:
+        notes.insert(0, "- **Verdicts disagree** on: " + ", ".join(disagree))
+    return ["", "Errors and disagreements:", "", *notes] if notes else []
+
+
+def write_markdown(records: Sequence[Record], args: argparse.Namespace, path: Path,
+                   wall: float, load: float) -> None:
+    """table1.md: how it was run, the totals, the times and verdicts, the sizes."""
+    rows = len(_groups(records))
+    lines = [
+        f"# Table 1: {', '.join(args.engines)} on {', '.join(args.inputs)} ({rows} rows)", "",
+        f"`{args.command_line}` on {datetime.date.today()}: median of "
+        f"{args.repeat} run(s) per cell, each `almostsure check ... --json` in its own "
+        f"subprocess (time limit {args.timeout:g} s, memory limit {args.memory_mb} MB), "
+        f"{'Dask ' + args.dask if args.dask else f'{args.jobs} job(s) at a time'}; Python "
+        f"{platform.python_version()}, {platform.machine()}, {os.cpu_count()} CPUs, load "
+        f"average {load:.1f} at the start; wall time {wall:.0f} s.", "",
+        "Times (s) are the tool's own total (parsing included, Python start-up not); solver s "
+        "(totals, plot, `table1.csv`) leaves out parsing. pps: the authors' file of the row; "
+        f"prism: our PRISM model with its objective (`table1_rows.csv`, column prism_args; \"{NO_MODEL}\" "
+        "where there is none yet). verdict: YES/NO if every cell that finished agrees. "
+        "symbolic/explicit: time ratio on the same input; pps/paper: our time over the "
+        "paper's. Every cell in `table1.csv`, with the exact command.", "",
+        "## Totals", "", *totals(records, args), "",
+        "## Times and verdicts", "", *times_table(records, args), *footnotes(records), "",
+        "## Sizes", "", "As reported by `--json` (the product of an LTL objective for prism "
+        "inputs, so not the paper's |S| for Maze and Hallway: see tests/test_case_studies.py).",
+        "", *sizes_table(records, args), "",
+        f"![time against product size]({PLOT_NAME})", ""]
+    path.write_text("\n".join(lines), encoding="utf-8")
+
+
+# ---- command line ----------------------------------------------------------------------------
+
+
+def _list(choices: Sequence[str] | None = None):
+    """An argparse type: a comma-separated list (checked against ``choices``)."""
+    def parse(text: str) -> list[str]:
+        items = [item.strip() for item in text.split(",") if item.strip()]
+        bad = [i for i in items if choices and i not in choices]
+        if bad or not items:
+            raise argparse.ArgumentTypeError(f"expected a list of {', '.join(choices or [])}")
+        return items
+    return parse
+
+
+def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    add_arguments(parser)
+    parser.add_argument("--rows", action="append", default=[], metavar="TEXT",
+                        help="only rows whose 'case study row' or file contains TEXT "
+                             "(repeatable)")
+    parser.add_argument("--engines", type=_list(), default=["explicit", "symbolic"],
+                        help="engines, comma-separated; ENGINE:LAYOUT passes --layout "
+                             "(default explicit,symbolic)")
+    parser.add_argument("--inputs", type=_list(INPUTS), default=list(INPUTS),
+                        help="pps (the authors' files), prism (our models); default both")
+    parser.add_argument("--out", type=Path, default=HERE / "results",
+                        help="output folder (default experiments/results)")
+    return parser.parse_args(argv)
+
+
+def main(argv: Sequence[str] | None = None) -> None:
+    args = parse_args(argv)
+    args.command_line = shlex.join(["python", "experiments/table1.py",
+                                    *(sys.argv[1:] if argv is None else argv)])
+    if "pps" in args.inputs and not PPS_DIR.is_dir():
+        sys.exit(f"table1: {PPS_DIR} not found (shared/external-models next to the repository)")
+    rows = load_rows(args.rows)
+    if not rows:
+        sys.exit("table1: no row matches --rows")
+    load, start = os.getloadavg()[0], time.perf_counter()
+    records = run_table(rows, args)
+    args.out.mkdir(parents=True, exist_ok=True)
+    write_csv(records, args.out / "table1.csv")
+    write_markdown(records, args, args.out / "table1.md", time.perf_counter() - start, load)
+    plot.time_vs_size(records, args.out / PLOT_NAME,
+                      title=f"Table 1: solver time against product size ({len(rows)} rows)")
 
 
 if __name__ == "__main__":

@@ -52,11 +52,15 @@ def reduced_size(priorities: tuple[int, ...]) -> int:
     Here 2d is the largest even number <= max p (after normalisation); TOP is counted even when
     no state has priority 0 (ALGORITHM.md 3.4).
     """
-    normal = normalise(priorities)
+    return reduced_count(frozenset(priorities), len(priorities))
+
+
+def reduced_count(present: frozenset[int], n: int) -> int:
+    """:func:`reduced_size` of n states whose priorities are the set ``present``."""
+    normal = normalise(tuple(sorted(present)))
     if set(normal) <= {1, 2}:
-        return len(normal)
-    d = max(normal) // 2
-    return (d + 1) * len(normal) + 1
+        return n
+    return (max(normal) // 2 + 1) * n + 1
 
 
 @dataclass(frozen=True)

@@ -48,7 +48,8 @@ def automaton_product(model: ExplicitModel, automaton: Automaton,
     i = 0
     while i < len(order):
         s, q, _ = order[i]
-        transitions.append(tuple(tuple(sorted((state(t, q), prob) for t, prob in dist))
+        transitions.append(tuple(tuple(sorted((state(t, q), prob) for t, prob in dist
+                                              if prob > 0))
                                  for dist in model.transitions[s]))
         i += 1
     names = automaton.names or tuple(f"q{q}" for q in range(automaton.num_states))

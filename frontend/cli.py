@@ -25,6 +25,9 @@ from explicit.check import check_controller
 from explicit.explain import shield, why_not
 from explicit.simulate import simulate, witnessed
 from explicit.solver import METHODS, NotApplicable, Solution, solve
+from symbolic import solver as symbolic_solver
+from symbolic.backend import counting_nodes
+from symbolic.supports import LAYOUTS
 
 from .controller_dot import controller_to_dot
 from .controller_json import read_controller, write_atomically, write_controller
@@ -38,6 +41,7 @@ from .props import parse_ltl, show
 from .spot_backend import spot_translate
 
 EXIT_WINNING, EXIT_NOT_WINNING, EXIT_ERROR, EXIT_LIMIT = 0, 1, 2, 3
+ENGINES = ("explicit", "symbolic")
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -53,6 +57,18 @@ def _parser() -> argparse.ArgumentParser:
                        help="auto (default): fast path for reachability/Buchi objectives when "
                             "it applies; general: always the full pipeline; reach, buchi: force "
                             "that fast path")
+    check.add_argument("--engine", choices=ENGINES, default="explicit",
+                       help="explicit (default): supports as bitmasks, state by state; "
+                            "symbolic: BDDs (see --layout)")
+    check.add_argument("--layout", choices=LAYOUTS,
+                       help="symbolic engine: how belief supports are kept (hybrid, the "
+                            "default: numbered supports, guesses as bits; full: one bit per "
+                            "position of an observation class; sets: each support a BDD over "
+                            "the model's states, for reachability and Buchi objectives)")
+    check.add_argument("--reorder", action="store_true",
+                       help="symbolic engine: let CUDD reorder variables dynamically")
+    check.add_argument("--max-nodes", type=int, metavar="N",
+                       help="symbolic engine: stop cleanly when more than N BDD nodes are live")
     check.add_argument("--controller", metavar="OUT.json",
                        help="write the witness controller (JSON) when the answer is YES")
     check.add_argument("--dot", metavar="OUT.dot", help="write the controller as Graphviz DOT")
@@ -103,7 +119,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                "translate": _translate}[args.command]
     try:
         return command(args)
-    except (InputError, NotApplicable) as err:
+    except (InputError, NotApplicable, symbolic_solver.NotApplicable) as err:
         print(f"almostsure: error: {err}", file=sys.stderr)
         return EXIT_ERROR
     except BrokenPipeError:                 # output piped into a command that stopped reading
@@ -113,13 +129,15 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 def _check(args: argparse.Namespace) -> int:
     start = time.perf_counter()
+    _check_engine_options(args)
     display = ProgressDisplay(enabled=not args.quiet and not args.json)
     try:
-        with Limits(args.timeout, args.max_memory), display:
+        with counting_nodes() as nodes, \
+                Limits(args.timeout, args.max_memory, args.max_nodes, nodes.live_nodes), display:
             display.update("parse", {})
             loaded = load_model(args)
             parse_time = time.perf_counter() - start
-            solution = solve(loaded.pomdp, method=args.method, progress=display.update)
+            solution = _solve(loaded, args, display)
             checked, check_message, check_time = _check_witness(loaded, solution, args, display)
     except LimitReached as err:
         print(f"almostsure: stopped: {err} during {display.phase}; statistics so far: "
@@ -131,10 +149,31 @@ def _check(args: argparse.Namespace) -> int:
     times["total"] = time.perf_counter() - start
     _write_outputs(args, loaded, solution)
     if args.json:
-        print(json.dumps(result_object(loaded, args.file, solution, checked, times), indent=1))
+        print(json.dumps(result_object(loaded, args, solution, checked, times), indent=1))
     else:
         print(_report(loaded, args.file, solution, check_message, times, args))
     return EXIT_WINNING if solution.verdict else EXIT_NOT_WINNING
+
+
+def _check_engine_options(args: argparse.Namespace) -> None:
+    """Refuse options that the chosen engine does not have."""
+    if args.engine == "explicit":
+        given = [f"--{name.replace('_', '-')}" for name in ("layout", "max_nodes")
+                 if getattr(args, name) is not None] + (["--reorder"] if args.reorder else [])
+        if given:
+            raise InputError(f"{', '.join(given)} apply to --engine symbolic only", args.file)
+    elif args.shield:
+        raise InputError("--shield is read off the explicit engine's product: use --engine "
+                         "explicit", args.file)
+
+
+def _solve(loaded: Loaded, args: argparse.Namespace, display: ProgressDisplay) -> Solution:
+    """Run the chosen engine on the loaded POMDP."""
+    if args.engine == "explicit":
+        return solve(loaded.pomdp, method=args.method, progress=display.update)
+    return symbolic_solver.solve_symbolic(loaded.pomdp, layout=args.layout or "hybrid",
+                                          method=args.method, reordering=args.reorder,
+                                          progress=display.update)
 
 
 def _check_witness(loaded: Loaded, solution: Solution, args: argparse.Namespace,
@@ -158,7 +197,7 @@ def _write_outputs(args: argparse.Namespace, loaded: Loaded, solution: Solution)
             write_controller(args.controller, solution.controller, name)
         if args.dot:
             write_atomically(args.dot, controller_to_dot(solution.controller, name))
-    if args.shield and solution.product is not None:
+    if args.shield and getattr(solution, "product", None) is not None:
         text = json.dumps(shield(loaded.pomdp, solution.product, solution.region), indent=1)
         write_atomically(args.shield, text + "\n")
 
@@ -167,14 +206,19 @@ def _one_line(stats: dict[str, int]) -> str:
     return ", ".join(f"{key} {value}" for key, value in stats.items()) or "none"
 
 
-def result_object(loaded: Loaded, file: str, solution: Solution, checked: bool | None,
-                  times: dict[str, float]) -> dict[str, Any]:
+SYMBOLIC_KEYS = ("layout", "bdd_backend", "bdd_vars", "bdd_peak_nodes", "bdd_final_nodes",
+                 "iterations")
+"""The symbolic engine's extra ``--json`` keys."""
+
+
+def result_object(loaded: Loaded, args: argparse.Namespace, solution: Solution,
+                  checked: bool | None, times: dict[str, float]) -> dict[str, Any]:
     """The ``--json`` object; its keys are documented in the README."""
     stats = solution.stats
     result = {
-        "file": file,
+        "file": args.file,
         "model": loaded.pomdp.name,
-        "engine": "explicit",
+        "engine": args.engine,
         "method": solution.method,
         "verdict": solution.verdict,
         "states": stats["states"],
@@ -189,6 +233,8 @@ def result_object(loaded: Loaded, file: str, solution: Solution, checked: bool |
         "times_s": {phase: round(t, 6) for phase, t in times.items()},
         "peak_rss_mb": round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, 1),
     }
+    if args.engine == "symbolic":
+        result.update({key: stats[key] for key in SYMBOLIC_KEYS})
     result.update(loaded.info)
     return result
 
@@ -207,11 +253,15 @@ def _report(loaded: Loaded, file: str, solution: Solution, check_message: str,
     lines += [f"verdict:    {verdict}",
               f"why:        {solution.reason} [{solution.method}]",
               f"sizes:      {sizes}"]
+    if args.engine == "symbolic":
+        lines.append(f"bdd:        {stats['layout']} layout on {stats['bdd_backend']}, "
+                     f"{stats['bdd_vars']} variables, peak {stats['bdd_peak_nodes']} live "
+                     f"nodes, {stats['bdd_final_nodes']} at the end")
     if solution.controller is not None:
         written = [f"written to {path}" for path in (args.controller, args.dot) if path]
         lines.append(f"controller: {solution.controller.num_nodes} nodes"
                      f"{', ' + ', '.join(written) if written else ''}; {check_message}")
-    elif solution.product is not None:
+    elif getattr(solution, "product", None) is not None:
         lines += [f"why not:    {line}" for line in
                   why_not(model, solution.product, solution.region)]
     lines.append("time:       " + ", ".join(f"{phase} {t:.3f}s" for phase, t in times.items()))

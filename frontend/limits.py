@@ -1,8 +1,9 @@
-"""``--timeout`` and ``--max-memory``: stop a run cleanly, from Python code, with a message.
+"""``--timeout``, ``--max-memory`` and ``--max-nodes``: stop a run cleanly, from Python code,
+with a message.
 
-The time limit is a SIGALRM timer.  The memory limit is a watchdog thread that polls the
-resident set size every 20 ms and signals the main thread (SIGUSR1) when it exceeds the
-limit; raising there, rather than letting an allocation fail under RLIMIT_AS, leaves enough
+The time limit is a SIGALRM timer.  The memory and node limits are a watchdog thread that
+polls the resident set size and the live BDD nodes every 20 ms and signals the main thread
+(SIGUSR1, SIGUSR2) when one exceeds its limit; raising there, rather than letting an allocation fail under RLIMIT_AS, leaves enough
 memory to unwind and report.  Either way :class:`LimitReached` is raised in the main thread.
 """
 
@@ -12,6 +13,7 @@ import os
 import resource
 import signal
 import threading
+from collections.abc import Callable
 from types import TracebackType
 from typing import Any
 
@@ -35,9 +37,13 @@ def resident_mb() -> float:
 class Limits:
     """Context manager enforcing the limits (None means no limit)."""
 
-    def __init__(self, timeout: float | None, max_memory_mb: int | None) -> None:
+    def __init__(self, timeout: float | None, max_memory_mb: int | None,
+                 max_nodes: int | None = None,
+                 live_nodes: Callable[[], int] | None = None) -> None:
         self.timeout = timeout
         self.max_memory_mb = max_memory_mb
+        self.max_nodes = max_nodes if live_nodes is not None else None
+        self.live_nodes = live_nodes
         self._stop = threading.Event()
         self._watchdog: threading.Thread | None = None
 
@@ -47,6 +53,9 @@ class Limits:
             signal.setitimer(signal.ITIMER_REAL, self.timeout)
         if self.max_memory_mb is not None:
             signal.signal(signal.SIGUSR1, self._raise(f"memory limit of {self.max_memory_mb} MB"))
+        if self.max_nodes is not None:
+            signal.signal(signal.SIGUSR2, self._raise(f"limit of {self.max_nodes} BDD nodes"))
+        if self.max_memory_mb is not None or self.max_nodes is not None:
             self._watchdog = threading.Thread(target=self._watch, daemon=True)
             self._watchdog.start()
         return self
@@ -67,6 +76,9 @@ class Limits:
 
     def _watch(self) -> None:
         while not self._stop.wait(POLL_SECONDS):
-            if resident_mb() > self.max_memory_mb:
+            if self.max_memory_mb is not None and resident_mb() > self.max_memory_mb:
                 os.kill(os.getpid(), signal.SIGUSR1)
+                return
+            if self.max_nodes is not None and self.live_nodes() > self.max_nodes:
+                os.kill(os.getpid(), signal.SIGUSR2)
                 return

@@ -10,7 +10,8 @@ unit of ``mem`` (BDD.md 4.6); ``cubes`` walks a BDD's paths with complemented ed
 from __future__ import annotations
 
 import warnings
-from collections.abc import Collection, Iterator
+from contextlib import contextmanager
+from collections.abc import Collection, Iterator, Sequence
 from typing import Any
 
 import dd.autoref as _autoref
@@ -26,6 +27,34 @@ Bdd = Any
 """A node (``Function``) of either backend."""
 
 
+class NodeCount:
+    """The managers made while this count is open (see :func:`counting_nodes`)."""
+
+    def __init__(self) -> None:
+        self.managers: list[Manager] = []
+
+    def live_nodes(self) -> int:
+        """Live nodes of all these managers now (called between BDD operations only: dd
+        holds the GIL during an operation)."""
+        return sum(len(bdd) for bdd in self.managers)
+
+
+_OPEN_COUNTS: list[NodeCount] = []
+
+
+@contextmanager
+def counting_nodes() -> Iterator[NodeCount]:
+    """Every manager :func:`new_bdd` makes inside the block joins the yielded count (for the
+    ``--max-nodes`` watchdog); the count lets go of them when the block ends."""
+    count = NodeCount()
+    _OPEN_COUNTS.append(count)
+    try:
+        yield count
+    finally:
+        _OPEN_COUNTS.remove(count)
+        count.managers.clear()
+
+
 def new_bdd(kind: str | None = None, reordering: bool = True) -> Manager:
     """A fresh manager: ``kind`` "cudd" or "autoref", by default CUDD when it is installed.
 
@@ -38,10 +67,13 @@ def new_bdd(kind: str | None = None, reordering: bool = True) -> Manager:
             raise RuntimeError("dd.cudd is not installed (dd wheels exist for CPython 3.11-3.13)")
         bdd = _cudd.BDD()
         bdd.configure(reordering=reordering)
-        return bdd
-    if kind == "autoref":
-        return _autoref.BDD()
-    raise ValueError(f"unknown BDD backend {kind!r}; expected 'cudd' or 'autoref'")
+    elif kind == "autoref":
+        bdd = _autoref.BDD()
+    else:
+            raise ValueError(f"unknown BDD backend {kind!r}; expected 'cudd' or 'autoref'")
+    for count in _OPEN_COUNTS:
+        count.managers.append(bdd)
+    return bdd
 
 
 def backend_name(bdd: Manager) -> str:
@@ -53,6 +85,15 @@ def group_pairs(bdd: Manager, names: Collection[str]) -> None:
     """Keep each named variable and the one below it together when CUDD sifts (BDD.md 4.1)."""
     if backend_name(bdd) == "cudd" and names:
         bdd.group({name: 2 for name in names})
+
+
+def move_to_top(bdd: Manager, names: Sequence[str]) -> None:
+    """Put the variables ``names`` on top of the order, in this order, keeping the relative
+    order of the others (existing BDDs stay valid: this is a reordering)."""
+    chosen = set(names)
+    rest = sorted((v for v in bdd.vars if v not in chosen), key=bdd.level_of_var)
+    order = {v: level for level, v in enumerate([*names, *rest])}
+    (_cudd.reorder if backend_name(bdd) == "cudd" else _autoref.reorder)(bdd, order)
 
 
 def and_exists(u: Bdd, v: Bdd, qvars: Collection[str]) -> Bdd:
@@ -125,3 +166,13 @@ def cubes(u: Bdd) -> Iterator[dict[str, bool]]:
         here = len(path)
         stack.append((high, here, node.var, True))
         stack.append((low, here, node.var, False))
+
+
+def pick(u: Bdd, care_vars: Collection[str]) -> dict[str, bool] | None:
+    """One satisfying assignment of ``u`` over ``care_vars`` (None if ``u`` is FALSE)."""
+    return u.bdd.pick(u, care_vars=set(care_vars))
+
+
+def live_nodes(bdd: Manager) -> int:
+    """The manager's node count (cudd: live nodes; autoref: its whole table)."""
+    return len(bdd)

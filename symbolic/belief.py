@@ -42,7 +42,7 @@ from .supports import SupportLayout, set_image
 class BeliefPomdp:
     """A belief-observation POMDP on BDDs: the data of the operators in :mod:`symbolic.ops`.
 
-    ``obs_groups`` are the observation's groups, ``layout.position`` the hidden one; the
+    ``obs_groups`` are the observation's groups, ``layout.position`` the hidden ones; the
     ``*_vars`` are quantification sets, ``to_next``/``from_next`` prime and unprime the state
     groups.  ``edges`` = E(v, alpha, v') (a disjunction of relations), ``moves`` =
     Gamma(o, alpha), ``dead`` the observations without a move, ``member`` = "J is a position
@@ -92,11 +92,11 @@ def _product(layout: SupportLayout, guesses: bool, obs_groups: tuple[str, ...],
     """The product with its reachable observations (``initial`` stands in for the sets that
     the forward fixpoint computes)."""
     enc = layout.enc
-    state_groups = obs_groups + (layout.position,)
+    state_groups = obs_groups + layout.position
     skeleton = BeliefPomdp(
-        layout, guesses, obs_groups, enc.vars(obs_groups), enc.vars([layout.position]),
+        layout, guesses, obs_groups, enc.vars(obs_groups), enc.vars(layout.position),
         enc.vars(move_groups), enc.vars(state_groups, primed=True),
-        enc.vars([layout.position], primed=True), enc.priming(state_groups),
+        enc.vars(layout.position, primed=True), enc.priming(state_groups),
         enc.unpriming(state_groups), edges, moves, dead, layout.member, initial, initial,
         initial, initial, target, 0)
     observations, rounds = reachable(initial, lambda o: ops.successors(skeleton, o))
@@ -108,7 +108,10 @@ def _product(layout: SupportLayout, guesses: bool, obs_groups: tuple[str, ...],
 def guess_product(layout: SupportLayout) -> BeliefPomdp:
     """G-hat over ``layout``, whose ``marked["good"]`` is Good (see the module docstring)."""
     enc, bdd = layout.enc, layout.enc.bdd
-    width, support, position = layout.positions, layout.support, layout.position
+    if len(layout.position) != 1:
+        raise ValueError(f"the {layout.name} layout has no guess product: its positions are "
+                         "the model's states, guesses need numbered positions")
+    width, support, [position] = layout.positions, layout.support, layout.position
     phase, phase_next = enc.var("phase", 0), enc.var("phase", 0, primed=True)
     no_rho = bdd.cube({name: False for name in enc.bits("rho")})
     first_action = enc.eq("a", 0)
@@ -123,7 +126,7 @@ def guess_product(layout: SupportLayout) -> BeliefPomdp:
     forced = set_image(enc, position, "r", "r", layout.step, width)
     act = Relation.of(~phase & phase_next & no_rho & layout.member, *layout.trans, *forced)
     keep = bdd.true
-    for group in support + (position,):
+    for group in support + layout.position:
         keep &= enc.same(group)
     mem = Relation.of(phase & ~phase_next & layout.member & keep & enc.same("rho", "r")
                       & first_action & cons)
@@ -141,7 +144,7 @@ def support_product(layout: SupportLayout) -> BeliefPomdp:
     """The (state, support) product over ``layout``, targets ``marked["target"]``."""
     enc = layout.enc
     moves = bits.less_than(enc.bdd, enc.bits("a"), layout.base.num_actions)
-    initial = ops.exist(layout.initial, enc.vars([layout.position]))
+    initial = ops.exist(layout.initial, enc.vars(layout.position))
     return _product(layout, False, layout.support, ("a",),
                     (Relation.of(layout.member, *layout.trans),), moves, enc.bdd.false, initial,
                     layout.marked["target"])

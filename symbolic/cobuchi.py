@@ -1,9 +1,9 @@
 r"""Step 1 on BDDs: normalisation and the parity-to-coBuchi reduction (ALGORITHM.md 3).
 
 The normalisation and the trivial cases are those of ``explicit/cobuchi.py`` (its pure
-functions on priority tuples are reused).  H has the state groups (s, level, top): the level
+functions on priority tuples are reused).  H has the state groups (s, level, top), s standing for G's groups: the level
 is a hidden index i in 0..d (0 stands for the top level infinity, i >= 1 for level 2i) and the
-bit ``top`` marks the absorbing Good state TOP (encoded with s = 0, level = 0).  With the
+bit ``top`` marks the absorbing Good state TOP (encoded with every group of s = 0, level = 0).  With the
 switch kernel as a relation over the current level, the successor's priority and the next
 level,
 
@@ -30,6 +30,7 @@ from explicit.cobuchi import normalise
 from . import bits, ops
 from .backend import Bdd
 from .compile import StateCode, SymbolicPomdp
+from .encoding import Encoding
 
 TOP_NAME = "⊤"
 
@@ -62,15 +63,23 @@ def _kernel(level: int, priority: int) -> tuple[int | None, ...]:
     return (level,)
 
 
+def _zero(enc: Encoding, groups: tuple[str, ...], primed: bool = False) -> Bdd:
+    """Every group of ``groups`` is 0 (TOP's code)."""
+    u = enc.bdd.true
+    for group in groups:
+        u &= enc.eq(group, 0, primed)
+    return u
+
+
 def parity_to_cobuchi(m: SymbolicPomdp) -> CoBuchiPomdp:
     """H for normalised general parity priorities (ALGORITHM.md 3.3)."""
-    enc = m.enc
+    enc, groups = m.enc, m.state
     d = max(m.priority) // 2
     enc.declare([("level", bits.width_of(d + 1), True), ("top", 1, True)])
     bdd = enc.bdd
     top, top_next = enc.var("top", 0), enc.var("top", 0, primed=True)
-    home = enc.eq("s", 0) & enc.eq("level", 0) & top
-    home_next = enc.eq("s", 0, primed=True) & enc.eq("level", 0, primed=True) & top_next
+    home = _zero(enc, groups + ("level",)) & top
+    home_next = _zero(enc, groups + ("level",), primed=True) & top_next
     level_at = [enc.eq("level", i) for i in range(d + 1)]
 
     def dest(x: int | None) -> Bdd:
@@ -82,11 +91,11 @@ def parity_to_cobuchi(m: SymbolicPomdp) -> CoBuchiPomdp:
         for i in range(d + 1):
             for x in _kernel(i, p):
                 by_level[i] |= dest(x)
-        kappa |= ops.rename(states, enc.priming(["s"])) & bits.table(
+        kappa |= ops.rename(states, enc.priming(groups)) & bits.table(
             bdd, enc.bits("level"), by_level)
     moves = m.trans & ~top & kappa
     stay = moves & ~top_next
-    to_top = ops.exist(moves & top_next, enc.vars(["s", "level"], primed=True)) & home_next
+    to_top = ops.exist(moves & top_next, enc.vars(groups + ("level",), primed=True)) & home_next
     loop = home & home_next & bits.less_than(bdd, enc.bits("a"), m.num_actions)
     states = (m.states & ~top & bits.less_than(bdd, enc.bits("level"), d + 1)) | home
     good = home
@@ -99,13 +108,13 @@ def parity_to_cobuchi(m: SymbolicPomdp) -> CoBuchiPomdp:
     observation = tuple(states & ~top & o for o in m.observation) + (home,)
 
     def name_of(code: StateCode) -> str:
-        s, level, is_top = code
+        *s, level, is_top = code
         if is_top:
             return TOP_NAME
-        name = m.name_of((s,))
+        name = m.name_of(tuple(s))
         return name if level == 0 else f"{name}@{2 * level}"
 
-    h = SymbolicPomdp(enc, m.actions, m.observations + (TOP_NAME,), ("s", "level", "top"),
+    h = SymbolicPomdp(enc, m.actions, m.observations + (TOP_NAME,), groups + ("level", "top"),
                       states, m.initial & level_at[0] & ~top, stay | to_top | loop,
                       observation, {1: states & ~good, 2: good}, name_of)
     return CoBuchiPomdp(h, good)

@@ -13,11 +13,11 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
-from frontend.ir import Controller, ExplicitPomdp
+from frontend.ir import Controller
 
 from . import bits, ops
 from .belief import BeliefPomdp
-from .compile import StateCode
+from .compile import StateCode, SymbolicPomdp
 from .fixpoints import Winning, reachable
 
 Key = tuple[int, ...]
@@ -37,7 +37,7 @@ def _label(gh: BeliefPomdp, key: Key) -> str:
     return label
 
 
-def _assemble(g: ExplicitPomdp, gh: BeliefPomdp, initial: list[Key],
+def _assemble(g: SymbolicPomdp, gh: BeliefPomdp, initial: list[Key],
               actions: dict[Key, set[int]], succ: dict[tuple[Key, int], list[Key]],
               next_nodes: Callable[[Key], list[Key]]) -> Controller:
     """Number the nodes breadth-first from ``initial``; ``succ[(node, a)]`` lists the
@@ -63,7 +63,7 @@ def _assemble(g: ExplicitPomdp, gh: BeliefPomdp, initial: list[Key],
         acts.append(frozenset(g.actions[a] for a in actions[key]))
         for a in sorted(actions[key]):
             for target in succ[(key, a)]:
-                z, _ = layout.describe(target[:len(layout.support)])
+                z = layout.observation_of(target[:len(layout.support)])
                 if z < len(g.observations):
                     update[(i, g.actions[a], g.observations[z])] = frozenset(
                         node(t) for t in next_nodes(target))
@@ -72,8 +72,9 @@ def _assemble(g: ExplicitPomdp, gh: BeliefPomdp, initial: list[Key],
     return Controller(labels, frozenset(range(len(initial))), tuple(acts), update)
 
 
-def extract(g: ExplicitPomdp, gh: BeliefPomdp, win: Winning) -> Controller:
-    """The controller of 7.1 on G (``gh`` is G-hat of H, or the support product of G)."""
+def extract(g: SymbolicPomdp, gh: BeliefPomdp, win: Winning) -> Controller:
+    """The controller of 7.1 on G (``gh`` is G-hat of H, or the support product of G); it
+    names actions and observations as G does."""
     enc, allowed = gh.layout.enc, win.allowed
     seen, _ = reachable(gh.initial, lambda o: ops.successors(gh, o, allowed))
     if gh.guesses:
@@ -100,7 +101,7 @@ def extract(g: ExplicitPomdp, gh: BeliefPomdp, win: Winning) -> Controller:
     return _assemble(g, gh, sorted(choices[start]), actions, succ, choices.__getitem__)
 
 
-def uniform_controller(g: ExplicitPomdp) -> Controller:
+def uniform_controller(g: SymbolicPomdp) -> Controller:
     """One node playing every action: wins when every priority is even."""
     everything = frozenset(g.actions)
     update = {(0, a, z): frozenset({0}) for a in g.actions for z in g.observations}

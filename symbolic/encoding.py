@@ -19,6 +19,9 @@ from itertools import product
 from . import bits
 from .backend import Bdd, Manager, cubes, group_pairs
 
+StateCode = tuple[int, ...]
+"""A state as the values of its state groups, in order (``(s,)`` for an explicit model)."""
+
 PRIME = "'"
 
 

@@ -10,12 +10,12 @@ the explicit engine.
 from __future__ import annotations
 
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from typing import Any
 
-from explicit.cobuchi import PriorityClass, classify, reduced_size
+from explicit.cobuchi import PriorityClass, classify, reduced_count
 from frontend.ir import Controller, ExplicitPomdp
 
 from . import backend, ops
@@ -49,14 +49,21 @@ class NotApplicable(ValueError):
     """A fast path was requested for an objective it does not cover."""
 
 
+Progress = Callable[[str, dict[str, Any]], None]
+
+
 @dataclass
 class _Run:
+    bdd: Any
+    progress: Progress | None = None
     stats: dict[str, Any] = field(default_factory=dict)
     times: dict[str, float] = field(default_factory=dict)
     iterations: dict[str, int] = field(default_factory=dict)
 
     @contextmanager
     def phase(self, name: str) -> Iterator[None]:
+        if self.progress is not None:
+            self.progress(name, dict(self.stats, bdd_nodes=len(self.bdd)))
         start = time.perf_counter()
         yield
         self.times[name] = self.times.get(name, 0.0) + time.perf_counter() - start
@@ -64,8 +71,9 @@ class _Run:
     def solution(self, m: SymbolicPomdp, verdict: bool, controller: Controller | None,
                  method: str, reason: str) -> SymbolicSolution:
         info = backend.stats(m.enc.bdd)
-        self.stats.update(bdd_backend=info["backend"], bdd_peak_nodes=info["peak_live_nodes"],
-                          iterations=self.iterations)
+        self.stats.update(bdd_backend=info["backend"], bdd_vars=info["vars"],
+                          bdd_peak_nodes=info["peak_live_nodes"],
+                          bdd_final_nodes=info["live_nodes"], iterations=self.iterations)
         return SymbolicSolution(verdict, controller, method, reason, self.stats, self.times)
 
 
@@ -81,22 +89,38 @@ def fast_path(m: SymbolicPomdp) -> str | None:
 
 def solve_symbolic(g: ExplicitPomdp, layout: str = "hybrid", method: str = "auto",
                    extract_controller: bool = True, bdd: str | None = None,
-                   reordering: bool = False) -> SymbolicSolution:
+                   reordering: bool = False, progress: Progress | None = None
+                   ) -> SymbolicSolution:
     """Almost-sure parity under finite memory, on BDDs (``bdd`` "cudd" or "autoref",
-    ``reordering`` switches CUDD's dynamic reordering on).
+    ``reordering`` switches CUDD's dynamic reordering on): G compiled, then
+    :func:`solve_pomdp`."""
+    start = time.perf_counter()
+    m = compile_explicit(g, bdd, reordering)
+    return solve_pomdp(m, layout, method, extract_controller,
+                       {"compile": time.perf_counter() - start}, progress)
 
-    ``layout`` is "hybrid" or "full" (ALGORITHM.md 6.6); ``method`` as in
+
+def solve_pomdp(m: SymbolicPomdp, layout: str = "hybrid", method: str = "auto",
+                extract_controller: bool = True, times: dict[str, float] | None = None,
+                progress: Progress | None = None) -> SymbolicSolution:
+    """Almost-sure parity under finite memory for a POMDP on BDDs.
+
+    ``layout`` is "hybrid", "full" or "sets" (ALGORITHM.md 6.6, symbolic/README.md; "sets"
+    covers the (state, support) product of the fast paths only); ``method`` as in
     ``explicit.solver.solve`` ("general" always runs the full pipeline; "reach" and "buchi"
-    the fast paths, raising :class:`NotApplicable` where they do not apply).
+    the fast paths, raising :class:`NotApplicable` where they do not apply).  ``times`` are
+    phases already spent (the build), reported with the solver's own; ``progress(phase,
+    stats)`` hears of each phase as it starts (with the live BDD nodes).
     """
     if method not in METHODS:
         raise ValueError(f"unknown method {method!r}; expected one of {', '.join(METHODS)}")
     if layout not in LAYOUTS:
         raise ValueError(f"unknown layout {layout!r}; expected one of {', '.join(LAYOUTS)}")
-    run = _Run()
-    run.stats.update(states=g.num_states, reduced_states=reduced_size(g.priority), layout=layout)
-    with run.phase("compile"):
-        m = normalised(compile_explicit(g, bdd, reordering))
+    run = _Run(m.enc.bdd, progress, times=dict(times or {}))
+    n = int(m.enc.bdd.count(m.states, nvars=len(m.enc.vars(m.state))))
+    run.stats.update(states=n, reduced_states=reduced_count(frozenset(m.priority), n),
+                     layout=layout)
+    m = normalised(m)
     kind = classify(tuple(m.priority))
     if kind in (PriorityClass.ALL_EVEN, PriorityClass.ALL_ODD):
         if method in ("reach", "buchi"):
@@ -106,7 +130,7 @@ def solve_symbolic(g: ExplicitPomdp, layout: str = "hybrid", method: str = "auto
         run.stats.update(supports=supports.num_supports, max_support=supports.max_support,
                          product_states=0, product_observations=0)
         winning = kind is PriorityClass.ALL_EVEN
-        controller = uniform_controller(g) if winning and extract_controller else None
+        controller = uniform_controller(m) if winning and extract_controller else None
         return run.solution(m, winning, controller, "trivial", kind.value)
     applicable = fast_path(m)
     if method in ("reach", "buchi") and (applicable is None or
@@ -116,8 +140,12 @@ def solve_symbolic(g: ExplicitPomdp, layout: str = "hybrid", method: str = "auto
                             ("" if applicable is None else " (the priority-0 set is not closed)"))
     chosen = applicable if method == "auto" and applicable else method
     if chosen in ("reach", "buchi"):
-        return _solve_fast(g, m, layout, chosen, extract_controller, run)
-    return _solve_general(g, m, layout, kind, extract_controller, run)
+        return _solve_fast(m, layout, chosen, extract_controller, run)
+    if layout == "sets":
+        raise NotApplicable("the sets layout solves reachability and Buchi objectives (the "
+                            "(state, support) product); this objective needs recurrence "
+                            "guesses: use --layout hybrid or full")
+    return _solve_general(m, layout, kind, extract_controller, run)
 
 
 def _product_stats(run: _Run, gh: BeliefPomdp) -> None:
@@ -128,7 +156,7 @@ def _product_stats(run: _Run, gh: BeliefPomdp) -> None:
     run.iterations.update(supports=supports.rounds, product=gh.rounds)
 
 
-def _verdict(g: ExplicitPomdp, gh: BeliefPomdp, win: Winning, extract_controller: bool,
+def _verdict(g: SymbolicPomdp, gh: BeliefPomdp, win: Winning, extract_controller: bool,
              run: _Run) -> tuple[bool, Controller | None]:
     """Winning iff the initial observation is in Z*; then extract the controller if asked."""
     winning = gh.initial & ~win.region == gh.layout.enc.bdd.false
@@ -140,7 +168,7 @@ def _verdict(g: ExplicitPomdp, gh: BeliefPomdp, win: Winning, extract_controller
     return winning, controller
 
 
-def _solve_general(g: ExplicitPomdp, m: SymbolicPomdp, layout: str, kind: PriorityClass,
+def _solve_general(m: SymbolicPomdp, layout: str, kind: PriorityClass,
                    extract_controller: bool, run: _Run) -> SymbolicSolution:
     with run.phase("reduce"):
         h = cobuchi_as_is(m) if kind is PriorityClass.COBUCHI else parity_to_cobuchi(m)
@@ -154,13 +182,13 @@ def _solve_general(g: ExplicitPomdp, m: SymbolicPomdp, layout: str, kind: Priori
         win = almost_sure_reach(gh, gh.target, within=safe.region)
     run.iterations.update({f"safe_{k}": v for k, v in safe.stats.items()})
     run.iterations.update({f"reach_{k}": v for k, v in win.stats.items()})
-    winning, controller = _verdict(g, gh, win, extract_controller, run)
+    winning, controller = _verdict(m, gh, win, extract_controller, run)
     reason = ("the initial belief is in the winning region" if winning else
               "the initial belief is not in the winning region of the belief-observation product")
     return run.solution(m, winning, controller, "general", reason)
 
 
-def _solve_fast(g: ExplicitPomdp, m: SymbolicPomdp, layout: str, method: str,
+def _solve_fast(m: SymbolicPomdp, layout: str, method: str,
                 extract_controller: bool, run: _Run) -> SymbolicSolution:
     with run.phase("supports"):
         supports = build_layout(layout, m, {"target": m.priority[0]}, guesses=False)
@@ -171,7 +199,7 @@ def _solve_fast(g: ExplicitPomdp, m: SymbolicPomdp, layout: str, method: str,
         win = (almost_sure_reach(gh, gh.target, within=gh.observations) if method == "reach"
                else almost_sure_buchi(gh, gh.target))
     run.iterations.update({f"{method}_{k}": v for k, v in win.stats.items()})
-    winning, controller = _verdict(g, gh, win, extract_controller, run)
+    winning, controller = _verdict(m, gh, win, extract_controller, run)
     goal = "reached" if method == "reach" else "visited infinitely often"
     reason = (f"priority-0 states are {goal} almost surely from the initial belief" if winning
               else f"no controller makes sure the priority-0 states are {goal}")

@@ -25,6 +25,18 @@ plus the initial support {q0} with q0's position, and the reachable supports.
   images of the base states (one relational product per reachable base state); S = b and
   J = i, the rank of a state inside its support (K = the largest support), so
   step = trans is the table (b, i) --a--> (Upd(Y_b, a, z'), rank of the successor).
+* **sets** (layout (c) of issue 5): the supports are enumerated and numbered b breadth first,
+  each kept as a BDD Y_b(h) over the base state's own groups h (a large support of a
+  structured model is a small BDD), with one relational product per support and action:
+
+      Img(Y, a)(h') = \E h. Y(h) /\ T(h, a, h'),   Upd(Y, a, z) = Img(Y, a) /\ O^-1(z)
+
+  splitting the image only by the observations it meets (an index relation ObsIdx(h, z)).
+  Supports are compared as BDDs (canonical, so equal sets are equal nodes).  J = h itself,
+  so member(b, h) = Y_b(h), and trans = [T(h, a, h'), Next(b, a, h', b')] with
+  Next = \E z. ObsIdx(h', z) /\ (b, a, z) |-> b', a table; b and b' go on top of the order.
+  There are no numbered positions, hence no guess bits: this layout serves the (state,
+  support) product of the reachability and Buchi objectives (ALGORITHM.md 8.2, 8.4).
 """
 
 from __future__ import annotations
@@ -32,13 +44,15 @@ from __future__ import annotations
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 
-from . import bits, ops
+from . import backend, bits, ops
 from .backend import Bdd
 from .compile import StateCode, SymbolicPomdp
 from .encoding import Encoding
 from .fixpoints import reachable
 
-LAYOUTS = ("hybrid", "full")
+LAYOUTS = ("hybrid", "full", "sets")
+GUESS_LAYOUTS = ("hybrid", "full")
+"""The layouts with numbered positions, hence with a guess product."""
 CLUSTER_NODES = 10_000
 """Largest conjunction of per-bit parts of a set image kept as one part (measured on the
 paper's 4x4 and 5x5 grids: 1 part per bit was 3-6 times slower, one monolithic part 2-4
@@ -49,15 +63,17 @@ times slower)."""
 class SupportLayout:
     """Supports of ``base`` in one layout (see the module docstring for the relations).
 
-    ``rounds`` is the number of breadth-first layers of supports.  ``describe(values)`` takes
-    the values of the support groups ``support`` (as ``Encoding.rows`` decodes them) and
-    returns the support's observation and its states by position.
+    ``position`` are the hidden groups J (one group of ``positions`` values, or the base
+    state's own groups in the sets layout).  ``rounds`` is the number of breadth-first layers
+    of supports.  ``describe(values)`` takes the values of the support groups ``support`` (as
+    ``Encoding.rows`` decodes them) and returns the support's observation and its states by
+    position; ``observation_of(values)`` the observation alone.
     """
 
     name: str
     base: SymbolicPomdp
     support: tuple[str, ...]
-    position: str
+    position: tuple[str, ...]
     positions: int
     member: Bdd
     step: Bdd
@@ -69,6 +85,7 @@ class SupportLayout:
     max_support: int
     rounds: int
     describe: Callable[[tuple[int, ...]], tuple[int, dict[int, StateCode]]]
+    observation_of: Callable[[tuple[int, ...]], int]
 
     @property
     def enc(self) -> Encoding:
@@ -103,12 +120,14 @@ def set_image(enc: Encoding, position: str, source: str, target: str,
 
 def layout(name: str, base: SymbolicPomdp, marks: Mapping[str, Bdd],
            guesses: bool) -> SupportLayout:
-    """The supports of ``base`` in layout ``name`` ("hybrid" or "full"); with ``guesses``
+    """The supports of ``base`` in layout ``name`` (one of LAYOUTS); with ``guesses``
     the groups of the guess product (phase, r, rho) are declared with them."""
     if name == "full":
         return full_layout(base, marks, guesses)
     if name == "hybrid":
         return hybrid_layout(base, marks, guesses)
+    if name == "sets":
+        return sets_layout(base, marks, guesses)
     raise ValueError(f"unknown layout {name!r}; expected one of {', '.join(LAYOUTS)}")
 
 
@@ -168,9 +187,9 @@ def full_layout(base: SymbolicPomdp, marks: Mapping[str, Bdd], guesses: bool) ->
         return z, {k: classes[z][k] for k in sorted(bits.positions(y, width))}
 
     marked = {m: ops.relprod(at, pred, enc.vars(h)) & member for m, pred in marks.items()}
-    return SupportLayout("full", base, ("z", "y"), "j", width, member, delta, (delta, *upd),
+    return SupportLayout("full", base, ("z", "y"), ("j",), width, member, delta, (delta, *upd),
                          marked, start & enc.eq("j", j0), supports, count, largest, rounds,
-                         describe)
+                         describe, lambda values: values[0])
 
 
 def hybrid_layout(base: SymbolicPomdp, marks: Mapping[str, Bdd],
@@ -242,7 +261,81 @@ def hybrid_layout(base: SymbolicPomdp, marks: Mapping[str, Bdd],
         support = supports[values[0]]
         return obs_of[support[0]], dict(enumerate(support))
 
-    return SupportLayout("hybrid", base, ("b",), "i", width, member, step, (step,), marked,
+    return SupportLayout("hybrid", base, ("b",), ("i",), width, member, step, (step,), marked,
                          enc.eq("b", 0) & enc.eq("i", 0), bits.less_than(bdd, b_bits,
                                                                           len(supports)),
-                         len(supports), width, depth[-1], describe)
+                         len(supports), width, depth[-1], describe,
+                         lambda values: obs_of[supports[values[0]][0]])
+
+
+def sets_layout(base: SymbolicPomdp, marks: Mapping[str, Bdd], guesses: bool) -> SupportLayout:
+    """Layout (c) of the module docstring (no guesses)."""
+    if guesses:
+        raise ValueError("the sets layout has no guess bits; use the hybrid or full layout")
+    enc, bdd, h = base.enc, base.enc.bdd, base.state
+    enc.declare([("zo", bits.width_of(len(base.observation)), False)])
+    obs_index = bdd.false
+    for z, o in enumerate(base.observation):
+        obs_index |= o & enc.eq("zo", z)
+    supports, nexts, depth = _enumerate_sets(base, obs_index)
+    enc.declare([("b", bits.width_of(len(supports)), True)])
+    backend.move_to_top(bdd, [v for pair in zip(enc.bits("b"), enc.bits("b", primed=True))
+                              for v in pair])
+    widths = enc.widths(["b", "a", "zo", "b"])
+    next_table = bits.from_values(bdd, enc.concat(["b", "a", "zo"]) + enc.bits("b", primed=True),
+                                  [bits.pack(key + (b2,), widths) for key, b2 in nexts.items()])
+    upd = ops.relprod(ops.rename(obs_index, enc.priming(h)), next_table, enc.vars(["zo"]))
+    member = bits.table(bdd, enc.bits("b"), supports)
+    marked = {m: member & pred for m, pred in marks.items()}
+    observation_at = [next(iter(enc.rows(ops.relprod(y, obs_index, enc.vars(h)), ["zo"])))[0]
+                      for y in supports]
+
+    def describe(values: tuple[int, ...]) -> tuple[int, dict[int, StateCode]]:
+        b = values[0]
+        return observation_at[b], dict(enumerate(sorted(enc.rows(supports[b], h))))
+
+    largest = max(int(bdd.count(y, nvars=len(enc.vars(h)))) for y in supports)
+    return SupportLayout("sets", base, ("b",), h, 0, member, base.trans & upd,
+                         (base.trans, upd), marked, enc.eq("b", 0) & base.initial,
+                         bits.less_than(bdd, enc.bits("b"), len(supports)), len(supports),
+                         largest, depth, describe, lambda values: observation_at[values[0]])
+
+
+SPLIT_BY_INDEX = 8
+"""From this many observations on, an image is split through the index relation (one
+relational product and a decoding) instead of one conjunction per observation."""
+
+
+def _split(image: Bdd, observation: tuple[Bdd, ...], obs_index: Bdd, h_vars: frozenset[str],
+           enc: Encoding) -> list[tuple[int, Bdd]]:
+    r"""The non-empty pieces (z, image /\ O^-1(z))."""
+    if len(observation) < SPLIT_BY_INDEX:
+        false = enc.bdd.false
+        return [(z, piece) for z, o in enumerate(observation) if (piece := image & o) != false]
+    return [(z, image & observation[z])
+            for (z,) in enc.rows(ops.relprod(image, obs_index, h_vars), ["zo"])]
+
+
+def _enumerate_sets(base: SymbolicPomdp, obs_index: Bdd
+                    ) -> tuple[list[Bdd], dict[tuple[int, int, int], int], int]:
+    r"""The reachable supports Y_b breadth first from {q0}, the table (b, a, z) |-> b' with
+    Y_b' = Img(Y_b, a) /\ O^-1(z) (non-empty), and the number of layers."""
+    enc, h = base.enc, base.state
+    h_vars, unprime = enc.vars(h), enc.unpriming(h)
+    a_bits = enc.bits("a")
+    per_action = [ops.cofactor(base.trans, bits.literals(a_bits, a))
+                  for a in range(base.num_actions)]
+    supports, index = [base.initial], {base.initial: 0}
+    nexts: dict[tuple[int, int, int], int] = {}
+    depth, layer_end = 1, 1
+    for b, y in enumerate(supports):                 # grows: breadth-first
+        if b == layer_end:
+            depth, layer_end = depth + 1, len(supports)
+        for a, t_a in enumerate(per_action):
+            image = ops.image(t_a, y, h_vars, unprime)
+            for z, piece in _split(image, base.observation, obs_index, h_vars, enc):
+                target = index.setdefault(piece, len(supports))
+                if target == len(supports):
+                    supports.append(piece)
+                nexts[(b, a, z)] = target
+    return supports, nexts, depth

@@ -31,7 +31,7 @@ from symbolic.compile import compile_explicit
 from symbolic.encoding import Encoding
 from symbolic.fixpoints import almost_sure_reach, safe_region
 from symbolic.solver import NotApplicable, solve_symbolic
-from symbolic.supports import LAYOUTS, layout, reachable_states
+from symbolic.supports import GUESS_LAYOUTS, LAYOUTS, layout, reachable_states
 from test_random import pomdps
 from test_table1 import ROWS, VERDICTS
 
@@ -42,8 +42,13 @@ PPS = "pps-icra15"
 
 
 def agree(g: ExplicitPomdp, layout_name: str, method: str) -> None:
-    """Same verdict, method and sizes as the explicit engine; YES controllers pass the check."""
+    """Same verdict, method and sizes as the explicit engine; YES controllers pass the check.
+    The sets layout refuses the general pipeline (it has no guess product)."""
     explicit = solve(g, method=method)
+    if layout_name not in GUESS_LAYOUTS and explicit.method == "general":
+        with pytest.raises(NotApplicable, match="the sets layout solves reachability and Buchi"):
+            solve_symbolic(g, layout=layout_name, method=method)
+        return
     symbolic = solve_symbolic(g, layout=layout_name, method=method)
     assert symbolic.verdict is explicit.verdict
     assert symbolic.method == explicit.method
@@ -63,7 +68,7 @@ def methods_for(g: ExplicitPomdp) -> list[str]:
 
 # --- whole pipeline ---------------------------------------------------------------------------
 
-@pytest.mark.parametrize("layout_name", LAYOUTS)
+@pytest.mark.parametrize("layout_name", GUESS_LAYOUTS)
 @pytest.mark.parametrize("name", list(EXAMPLES))
 def test_example_verdict_and_controller(name: str, layout_name: str) -> None:
     example = EXAMPLES[name]
@@ -111,7 +116,7 @@ def _table1_params() -> list:
     params = []
     for row in ROWS:
         file = row["file"]
-        for name in LAYOUTS:
+        for name in GUESS_LAYOUTS:
             slow = (file.startswith(SLOW_HYBRID) if name == "hybrid"
                     else not file.startswith(FAST_FULL))
             if name == "full" and file.startswith(FULL_OUT_OF_REACH):
@@ -136,6 +141,18 @@ def test_table1_row(row: dict[str, str], layout_name: str, external_models: Path
         assert result.ok, result.explain()
 
 
+SETS_SLOW = ("Maze1/", "Maze2/")
+"""Rows where the sets layout takes 3 to 25 s: flat supports over a binary state index."""
+
+
+@pytest.mark.parametrize("row", [pytest.param(
+    row, id=f"{row['case_study']}-{row['row']}-sets",
+    marks=[pytest.mark.slow] if row["file"].startswith(SETS_SLOW) else []) for row in ROWS])
+def test_table1_row_with_the_sets_layout(row: dict[str, str], external_models: Path) -> None:
+    """The rows with a fast path (reachability or Buchi); the others are refused."""
+    agree(read_pps(external_models / PPS / row["file"]), "sets", "auto")
+
+
 @settings(max_examples=100, deadline=None, derandomize=True,
           suppress_health_check=[HealthCheck.too_slow])
 @given(pomdps())
@@ -148,7 +165,7 @@ def test_random_pomdps_agree_with_the_explicit_engine(g: ExplicitPomdp) -> None:
 @pytest.mark.parametrize("name", ["E3b", "E6", "E7", "E10", "E12"])
 def test_autoref_backend_gives_the_same_answers(name: str) -> None:
     g = EXAMPLES[name].pomdp
-    for layout_name in LAYOUTS:
+    for layout_name in GUESS_LAYOUTS:
         cudd = solve_symbolic(g, layout=layout_name, method="general", bdd="cudd")
         autoref = solve_symbolic(g, layout=layout_name, method="general", bdd="autoref")
         assert (cudd.stats["bdd_backend"], autoref.stats["bdd_backend"]) == ("cudd", "autoref")
@@ -286,7 +303,7 @@ def test_reduction_matches_the_explicit_one(name: str) -> None:
                             if mask >> q & 1}
 
 
-@pytest.mark.parametrize("layout_name", LAYOUTS)
+@pytest.mark.parametrize("layout_name", GUESS_LAYOUTS)
 @pytest.mark.parametrize("name", ["E3b", "E6", "E7", "E8", "E10", "E12"])
 def test_layouts_enumerate_the_explicit_supports(name: str, layout_name: str) -> None:
     g = EXAMPLES[name].pomdp
@@ -310,7 +327,7 @@ def test_layouts_enumerate_the_explicit_supports(name: str, layout_name: str) ->
     assert supports.rounds == layers
 
 
-@pytest.mark.parametrize("layout_name", LAYOUTS)
+@pytest.mark.parametrize("layout_name", GUESS_LAYOUTS)
 @pytest.mark.parametrize("name", ["E5", "E6", "E7", "E8", "E12"])
 def test_safe_and_winning_regions_have_the_explicit_sizes(name: str, layout_name: str) -> None:
     """Action-phase observations <Y, R> in W_safe and in Z*, counted in both engines."""
@@ -332,7 +349,7 @@ def test_safe_and_winning_regions_have_the_explicit_sizes(name: str, layout_name
     assert gh.count(win.region & act, hidden=False) == acts(win_explicit.inside)
 
 
-@pytest.mark.parametrize("layout_name", LAYOUTS)
+@pytest.mark.parametrize("layout_name", GUESS_LAYOUTS)
 @pytest.mark.parametrize("name", ["E5", "E12"])
 def test_dead_observations_are_those_without_a_move(name: str, layout_name: str) -> None:
     h = _symbolic_h(EXAMPLES[name].pomdp)
@@ -342,9 +359,10 @@ def test_dead_observations_are_those_without_a_move(name: str, layout_name: str)
     assert stuck != gh.layout.enc.bdd.false      # E5: guess R = {g}, play c: b is forced
 
 
-def test_support_product_counts_states_and_supports() -> None:
+@pytest.mark.parametrize("layout_name", LAYOUTS)
+def test_support_product_counts_states_and_supports(layout_name: str) -> None:
     g = EXAMPLES["E4"].pomdp
     m = normalised(compile_explicit(g))
-    gh = support_product(layout("full", m, {"target": m.priority[0]}, guesses=False))
+    gh = support_product(layout(layout_name, m, {"target": m.priority[0]}, guesses=False))
     assert gh.count(gh.states) == solve(g, method="reach").stats["product_states"]
 

@@ -1,0 +1,125 @@
+"""The experiment machinery: ``experiments/runner.py`` (jobs, limits, executors) and
+``experiments/table1.py`` end to end on two small rows.  About 20 s in all (the
+subprocesses are Python interpreters that import the tool)."""
+
+from __future__ import annotations
+
+import csv
+import shlex
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "experiments"))
+
+import runner  # noqa: E402
+import table1  # noqa: E402
+from test_case_studies import DIRECT, MODELS, OBJECTIVES  # noqa: E402
+
+PPS = ROOT / "models" / "pps"
+WINS, LOSES = PPS / "learn_then_exploit.txt", PPS / "world_redrawn.txt"
+
+
+def _symbolic_expected(record: dict[str, str]) -> None:
+    """A symbolic cell: the verdict once the command line has --engine, else an error."""
+    if "--engine" in runner.cli_options():
+        assert (record["status"], record["verdict"]) == ("ok", "True")
+    else:
+        assert record["status"].startswith("error: ")
+
+
+def test_table1_end_to_end(tmp_path: Path, external_models: Path) -> None:
+    command = [sys.executable, str(ROOT / "experiments" / "table1.py"), "--repeat", "1",
+               "--jobs", "2", "--timeout", "30", "--rows", "Space Shuttle small",
+               "--rows", "Small Cheese maze easy", "--out", str(tmp_path)]
+    proc = subprocess.run(command, capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    assert "[8/8]" in proc.stderr
+    records = list(csv.DictReader((tmp_path / "table1.csv").open(encoding="utf-8")))
+    cells = [(r["case_study"], r["row"], r["input"], r["engine"]) for r in records]
+    assert cells == [(case, row, source, engine)
+                     for case, row in (("Space Shuttle", "small"), ("Small Cheese maze", "easy"))
+                     for source in ("pps", "prism") for engine in ("explicit", "symbolic")]
+    for record in records:
+        if record["engine"] == "explicit":
+            assert (record["status"], record["verdict"], record["controller_checked"]) == \
+                ("ok", "True", "True")
+            assert float(record["time_s"]) > 0
+        else:
+            _symbolic_expected(record)
+    for source in ("pps", "prism"):     # our PRISM models are the authors' files
+        sizes = {r["reduced_states"] for r in records if r["row"] == "small"
+                 and r["input"] == source and r["engine"] == "explicit"}
+        assert sizes == {"23"}, source
+    markdown = (tmp_path / "table1.md").read_text(encoding="utf-8")
+    assert "| Space Shuttle | small | 0.07 |" in markdown
+    assert "| Small Cheese maze | easy | 0.03 |" in markdown
+    assert "DISAGREE" not in markdown
+    assert (tmp_path / "table1_time_vs_size.png").read_bytes().startswith(b"\x89PNG")
+
+
+def test_rows_without_prism_model_say_so(tmp_path: Path) -> None:
+    args = table1.parse_args(["--rows", "Space Shuttle medium", "--inputs", "prism",
+                              "--engines", "explicit", "--out", str(tmp_path)])
+    records = table1.run_table(table1.load_rows(args.rows), args)
+    assert [r["status"] for r in records] == [table1.NO_MODEL]
+
+
+def test_prism_arguments_are_those_of_the_case_study_tests() -> None:
+    """Column prism_args of table1_rows.csv gives each row the model and objective that
+    tests/test_case_studies.py ties to the row's PPS file."""
+    expected = {}
+    for prism, constants, parity, pps, *_ in DIRECT.values():
+        const = ["--const", ",".join(f"{k}={v}" for k, v in constants.items())] if constants \
+            else []
+        expected[pps] = [f"models/prism/{prism}", *const, "--parity", parity]
+    for model, (props, pps) in MODELS.items():
+        for k, objective in enumerate(OBJECTIVES, 1):
+            expected[pps(k)] = [f"models/prism/{model}.prism", "--props",
+                                f"models/prism/{props}", "--property", objective]
+    rows = table1.load_rows()
+    assert {r["file"]: shlex.split(r["prism_args"]) for r in rows if r["prism_args"]} == expected
+    for row in rows:
+        if row["prism_args"]:
+            assert (ROOT / shlex.split(row["prism_args"])[0]).is_file()
+
+
+def test_runner_statuses() -> None:
+    """ok with the JSON object, medians over the repetitions; errors name the last line."""
+    ok = runner.run_job(runner.Job("wins", WINS, engine="explicit"), repeat=2)
+    assert (ok.status, ok.verdict, ok.runs) == ("ok", True, 2)
+    assert ok.result is not None and ok.result["states"] == 7
+    assert 0 < ok.solver_s <= ok.time_s < ok.wall_s
+    missing = runner.run_job(runner.Job("missing", PPS / "no such file.txt"), repeat=3)
+    assert missing.status.startswith("error: ") and missing.runs == 0
+    assert missing.verdict is None
+
+
+def test_pool_executor_runs_jobs_in_order() -> None:
+    jobs = [runner.Job("wins", WINS), runner.Job("loses", LOSES, memory_mb=None)]
+    executor = runner.make_executor(jobs=2)
+    assert isinstance(executor, runner.PoolExecutor)
+    try:
+        outcomes = runner.run_jobs(jobs, 1, executor, progress=False)
+    finally:
+        executor.close()
+    assert [(o.job, o.verdict) for o in outcomes] == [(jobs[0], True), (jobs[1], False)]
+
+
+def test_dask_executor_on_a_local_cluster() -> None:
+    """Two jobs on two in-process workers (worker processes take seconds longer to start;
+    the jobs are subprocesses either way)."""
+    distributed = pytest.importorskip("distributed")
+    jobs = [runner.Job("wins", WINS), runner.Job("loses", LOSES)]
+    with distributed.LocalCluster(n_workers=2, processes=False, threads_per_worker=1,
+                                  dashboard_address=None) as cluster:
+        executor = runner.make_executor(dask=cluster.scheduler_address)
+        try:
+            outcomes = runner.run_jobs(jobs, 1, executor, progress=False)
+        finally:
+            executor.close()
+    assert [(o.job, o.status, o.verdict) for o in outcomes] == \
+        [(jobs[0], "ok", True), (jobs[1], "ok", False)]
