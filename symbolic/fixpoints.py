@@ -90,7 +90,7 @@ def almost_sure_reach(g: BeliefPomdp, target: Bdd, within: Bdd) -> Winning:
     return _outer(g, within, lambda z, allowed: target & z)
 
 
-def almost_sure_buchi(g: BeliefPomdp, target: Bdd) -> Winning:
-    r"""Z* = nu Z. ObsCover( mu X. (T /\ (Z /\ Pre(Z)) o Obs) \/ Apre(Z, X) )   (6.9, Buchi)."""
-    return _outer(g, g.observations,
-                  lambda z, allowed: target & z & ops.pre(g, allowed))
+def almost_sure_buchi(g: BeliefPomdp, target: Bdd, within: Bdd) -> Winning:
+    r"""Z* = nu Z. W /\ ObsCover( mu X. (T /\ (Z /\ Pre(Z)) o Obs) \/ Apre(Z, X) )   (6.9,
+    Buchi, with W = all observations or a set known to contain Z*)."""
+    return _outer(g, within, lambda z, allowed: target & z & ops.pre(g, allowed))

@@ -19,11 +19,13 @@ from explicit.cobuchi import PriorityClass, classify, reduced_count
 from frontend.ir import Controller, ExplicitPomdp
 
 from . import backend, ops
+from .backend import Bdd
 from .belief import BeliefPomdp, guess_product, support_product
 from .cobuchi import cobuchi_as_is, normalised, parity_to_cobuchi
 from .compile import SymbolicPomdp, compile_explicit
 from .controller import extract, uniform_controller
-from .fixpoints import Winning, almost_sure_buchi, almost_sure_reach, safe_region
+from .fixpoints import (Winning, almost_sure_buchi, almost_sure_reach, reachable,
+                        safe_region)
 from .supports import LAYOUTS, layout as build_layout
 
 METHODS = ("auto", "general", "reach", "buchi")
@@ -188,16 +190,31 @@ def _solve_general(m: SymbolicPomdp, layout: str, kind: PriorityClass,
     return run.solution(m, winning, controller, "general", reason)
 
 
+def can_reach(m: SymbolicPomdp, target: Bdd) -> Bdd:
+    r"""mu X. T \/ \E a, s'. T(s, a, s') /\ X'(s'): the states with some path into T.
+
+    A support holding a state outside this set loses both Reach(T) and Buchi(T), so the
+    fast paths start their outer fixpoint from the supports inside it (for reach-avoid
+    objectives that drops the supports meeting the avoid set before the first round)."""
+    enc = m.enc
+    qvars = enc.vars(m.state, primed=True) | enc.vars(["a"])
+    return reachable(target, lambda x: ops.relprod(
+        m.trans, ops.rename(x, enc.priming(m.state)), qvars) & m.states)[0]
+
+
 def _solve_fast(m: SymbolicPomdp, layout: str, method: str,
                 extract_controller: bool, run: _Run) -> SymbolicSolution:
     with run.phase("supports"):
-        supports = build_layout(layout, m, {"target": m.priority[0]}, guesses=False)
+        alive = can_reach(m, m.priority[0])
+        supports = build_layout(layout, m, {"target": m.priority[0], "alive": alive},
+                                guesses=False)
     with run.phase("product"):
         gh = support_product(supports)
     _product_stats(run, gh)
     with run.phase("fixpoints"):
-        win = (almost_sure_reach(gh, gh.target, within=gh.observations) if method == "reach"
-               else almost_sure_buchi(gh, gh.target))
+        within = gh.observations & ops.obs_cover(gh, supports.marked["alive"])
+        win = (almost_sure_reach(gh, gh.target, within) if method == "reach"
+               else almost_sure_buchi(gh, gh.target, within))
     run.iterations.update({f"{method}_{k}": v for k, v in win.stats.items()})
     winning, controller = _verdict(m, gh, win, extract_controller, run)
     goal = "reached" if method == "reach" else "visited infinitely often"
