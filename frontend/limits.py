@@ -5,6 +5,7 @@ The time limit is a SIGALRM timer.  The memory and node limits are a watchdog th
 polls the resident set size and the live BDD nodes every 20 ms and signals the main thread
 (SIGUSR1, SIGUSR2) when one exceeds its limit; raising there, rather than letting an allocation fail under RLIMIT_AS, leaves enough
 memory to unwind and report.  Either way :class:`LimitReached` is raised in the main thread.
+``--max-states`` is checked by the explicit builders themselves (:func:`check_states`).
 """
 
 from __future__ import annotations
@@ -22,6 +23,18 @@ POLL_SECONDS = 0.02
 
 class LimitReached(Exception):
     """A time or memory limit stopped the run; the message names the limit."""
+
+
+class StateLimitReached(LimitReached):
+    """The explicit engine created more states than ``--max-states`` allows."""
+
+
+def check_states(count: int, limit: int | None, what: str, statistics: str) -> None:
+    """Stop with :class:`StateLimitReached` when ``count`` states of ``what`` (e.g. "the
+    belief-observation product") exceed ``limit``; None means no limit."""
+    if limit is not None and count > limit:
+        raise StateLimitReached(f"limit of {limit} states (--max-states) reached by {what} "
+                                f"({statistics})")
 
 
 def resident_mb() -> float:

@@ -140,14 +140,12 @@ def stats(bdd: Manager) -> dict[str, Any]:
             "peak_live_nodes": len(bdd), "reorderings": 0, "reordering_time": 0.0}
 
 
-def cubes(u: Bdd) -> Iterator[dict[str, bool]]:
-    """The paths of ``u`` to TRUE as partial assignments (variables off the path are free).
-
-    Faster than ``pick_iter`` when the caller expands the free variables itself; iterative, so
-    paths may be longer than Python's recursion limit.
-    """
+def cofactors(u: Bdd, top: Collection[str]) -> Iterator[tuple[dict[str, bool], Bdd]]:
+    """The pairs (partial assignment of the variables ``top``, cofactor of ``u``) along the
+    paths of ``u`` through ``top``, stopping at the first node below them; FALSE cofactors are
+    left out.  ``top`` must lie above every other variable of ``u`` in the order."""
     bdd = u.bdd
-    true, false = bdd.true, bdd.false
+    false = bdd.false
     path: list[tuple[str, bool]] = []
     stack: list[tuple[Bdd, int, str | None, bool]] = [(u, 0, None, False)]
     while stack:
@@ -157,8 +155,8 @@ def cubes(u: Bdd) -> Iterator[dict[str, bool]]:
             path.append((var, value))
         if node == false:
             continue
-        if node == true:
-            yield dict(path)
+        if node == bdd.true or node.var not in top:
+            yield dict(path), node
             continue
         low, high = node.low, node.high
         if node.negated:
@@ -166,6 +164,16 @@ def cubes(u: Bdd) -> Iterator[dict[str, bool]]:
         here = len(path)
         stack.append((high, here, node.var, True))
         stack.append((low, here, node.var, False))
+
+
+def cubes(u: Bdd) -> Iterator[dict[str, bool]]:
+    """The paths of ``u`` to TRUE as partial assignments (variables off the path are free).
+
+    Faster than ``pick_iter`` when the caller expands the free variables itself; iterative, so
+    paths may be longer than Python's recursion limit.
+    """
+    for path, _ in cofactors(u, u.bdd.vars):
+        yield path
 
 
 def pick(u: Bdd, care_vars: Collection[str]) -> dict[str, bool] | None:

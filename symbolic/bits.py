@@ -70,21 +70,29 @@ def _values(bdd: Manager, names: Sequence[str], keys: list[int], lo: int, hi: in
 
 def table(bdd: Manager, names: Sequence[str], functions: Sequence[Bdd]) -> Bdd:
     r"""\/_v (x = v /\ functions[v]): a function of x given value by value (false beyond)."""
-    if len(functions) > 1 << len(names):
-        raise ValueError(f"{len(functions)} values do not fit in {len(names)} bits")
-    return _table(bdd, names, functions, 0, 0)
+    return table_from(bdd, names, 0, functions)
 
 
-def _table(bdd: Manager, names: Sequence[str], functions: Sequence[Bdd], depth: int,
-           lo: int) -> Bdd:
-    """The values lo .. lo + 2^(w - depth) - 1 of :func:`table`."""
-    if lo >= len(functions):
+def table_from(bdd: Manager, names: Sequence[str], start: int, functions: Sequence[Bdd]) -> Bdd:
+    r"""\/_k (x = start + k /\ functions[k]): :func:`table` for the values from ``start`` on
+    (false elsewhere)."""
+    if start + len(functions) > 1 << len(names):
+        raise ValueError(f"{start + len(functions)} values do not fit in {len(names)} bits")
+    return _table(bdd, names, functions, start, 0, 0)
+
+
+def _table(bdd: Manager, names: Sequence[str], functions: Sequence[Bdd], start: int,
+           depth: int, lo: int) -> Bdd:
+    """The values lo .. lo + 2^(w - depth) - 1 of :func:`table_from`."""
+    span = 1 << (len(names) - depth)
+    if lo >= start + len(functions) or lo + span <= start:
         return bdd.false
     if depth == len(names):
-        return functions[lo]
-    half = 1 << (len(names) - 1 - depth)
-    return bdd.ite(bdd.var(names[depth]), _table(bdd, names, functions, depth + 1, lo + half),
-                   _table(bdd, names, functions, depth + 1, lo))
+        return functions[lo - start]
+    half = span >> 1
+    return bdd.ite(bdd.var(names[depth]),
+                   _table(bdd, names, functions, start, depth + 1, lo + half),
+                   _table(bdd, names, functions, start, depth + 1, lo))
 
 
 def at_least(bdd: Manager, names: Sequence[str], k: int) -> Bdd:
@@ -102,6 +110,19 @@ def pack(values: Sequence[int], widths: Sequence[int]) -> int:
     for value, width in zip(values, widths, strict=True):
         packed = packed << width | value
     return packed
+
+
+_SPREAD = [sum(((byte >> k) & 1) << (2 * k) for k in range(8)) for byte in range(256)]
+"""_SPREAD[v]: the 8 bits of v moved to the even positions of 16 bits."""
+
+
+def interleave(x: int, y: int, width: int) -> int:
+    """The 2*width bits x[w-1] y[w-1] ... x[0] y[0] (most significant first): the value of
+    a group interleaved bit by bit with its primed copy, as the variable order has them."""
+    spread = 0
+    for k in range(0, width, 8):
+        spread |= (_SPREAD[(x >> k) & 255] << 1 | _SPREAD[(y >> k) & 255]) << (2 * k)
+    return spread
 
 
 def positions(value: int, width: int) -> frozenset[int]:

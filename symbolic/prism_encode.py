@@ -183,10 +183,7 @@ class _Encoder:
                 for err, u in masked(value.errors, mask).values()]
 
     def evaluation_error(self, err: Exception, s: Assignment) -> InputError:
-        values = self.values_of(s)
-        if isinstance(err, EvalError):
-            return self.sem.evaluation_error(err, values)
-        return self.sem.arithmetic_error(err, values)
+        return _evaluation_error(self.sem, err, self.values_of(s))
 
     def raise_first(self, checks: list[_Check], within: Bdd) -> None:
         """Raise the error of the first check that holds in a state of ``within``."""
@@ -522,10 +519,15 @@ def _evaluate(sem: Semantics, enc: Encoding, variables: list[Var], labels: Mappi
         raise refile(err, file) from None
     for err, u in masked(value.errors, reach).values():
         state = _values_of(enc, variables, pick(u, enc.vars(_group(v) for v in variables)))
-        failure = sem.evaluation_error(err, state) if isinstance(err, EvalError) else \
-            sem.arithmetic_error(err, state)
-        raise refile(failure, file)
+        raise refile(_evaluation_error(sem, err, state), file)
     return value.holds(enc.bdd) & reach
+
+
+def _evaluation_error(sem: Semantics, err: Exception, state: tuple) -> InputError:
+    """The explicit builder's error for an evaluation error in ``state``."""
+    if isinstance(err, EvalError):
+        return sem.evaluation_error(err, state)
+    return sem.arithmetic_error(err, state)
 
 
 def _group(var: Var) -> str:

@@ -43,6 +43,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
+from itertools import product
 
 from . import backend, bits, ops
 from .backend import Bdd
@@ -268,27 +269,36 @@ def hybrid_layout(base: SymbolicPomdp, marks: Mapping[str, Bdd],
                          lambda values: obs_of[supports[values[0]][0]])
 
 
+SETS_INDEX_BITS = 32
+"""Width of the support index b of the sets layout, declared before the supports are known
+(unused high bits cost nothing: they are 0 in every BDD)."""
+
+
 def sets_layout(base: SymbolicPomdp, marks: Mapping[str, Bdd], guesses: bool) -> SupportLayout:
     """Layout (c) of the module docstring (no guesses)."""
     if guesses:
         raise ValueError("the sets layout has no guess bits; use the hybrid or full layout")
     enc, bdd, h = base.enc, base.enc.bdd, base.state
+    enc.declare([("b", SETS_INDEX_BITS, True)])
     enc.declare([("zo", bits.width_of(len(base.observation)), False)])
+    backend.move_to_top(bdd, [v for pair in zip(enc.bits("b"), enc.bits("b", primed=True))
+                              for v in pair] + list(enc.bits("zo")))
     obs_index = bdd.false
     for z, o in enumerate(base.observation):
         obs_index |= o & enc.eq("zo", z)
-    supports, nexts, depth = _enumerate_sets(base, obs_index)
-    enc.declare([("b", bits.width_of(len(supports)), True)])
-    backend.move_to_top(bdd, [v for pair in zip(enc.bits("b"), enc.bits("b", primed=True))
-                              for v in pair])
-    widths = enc.widths(["b", "a", "zo", "b"])
-    next_table = bits.from_values(bdd, enc.concat(["b", "a", "zo"]) + enc.bits("b", primed=True),
-                                  [bits.pack(key + (b2,), widths) for key, b2 in nexts.items()])
+    found = _enumerate_sets(base, obs_index)
+    supports = found.supports
+    w = bits.width_of(len(supports))         # the index bits in use: the others are 0
+    b_now, b_next = enc.bits("b")[-w:], enc.bits("b", primed=True)
+    tail = enc.widths(["zo", "a"])
+    next_table = bdd.cube({name: False for name in b_next[:-w]}) & bits.from_values(
+        bdd, [v for pair in zip(b_now, b_next[-w:]) for v in pair] + list(enc.concat(["zo", "a"])),
+        [bits.interleave(b, b2, w) << sum(tail) | bits.pack((z, a), tail)
+         for (b, a, z), b2 in found.nexts.items()])   # in the variable order: b b', zo, a
     upd = ops.relprod(ops.rename(obs_index, enc.priming(h)), next_table, enc.vars(["zo"]))
     member = bits.table(bdd, enc.bits("b"), supports)
     marked = {m: member & pred for m, pred in marks.items()}
-    observation_at = [next(iter(enc.rows(ops.relprod(y, obs_index, enc.vars(h)), ["zo"])))[0]
-                      for y in supports]
+    observation_at = found.observation
 
     def describe(values: tuple[int, ...]) -> tuple[int, dict[int, StateCode]]:
         b = values[0]
@@ -298,44 +308,51 @@ def sets_layout(base: SymbolicPomdp, marks: Mapping[str, Bdd], guesses: bool) ->
     return SupportLayout("sets", base, ("b",), h, 0, member, base.trans & upd,
                          (base.trans, upd), marked, enc.eq("b", 0) & base.initial,
                          bits.less_than(bdd, enc.bits("b"), len(supports)), len(supports),
-                         largest, depth, describe, lambda values: observation_at[values[0]])
+                         largest, found.layers, describe, lambda values: observation_at[values[0]])
 
 
-SPLIT_BY_INDEX = 8
-"""From this many observations on, an image is split through the index relation (one
-relational product and a decoding) instead of one conjunction per observation."""
+@dataclass(frozen=True)
+class _Sets:
+    """Supports Y_b (BDDs over h), their observations, the table (b, a, z) |-> b', layers."""
+
+    supports: list[Bdd]
+    observation: list[int]
+    nexts: dict[tuple[int, int, int], int]
+    layers: int
 
 
-def _split(image: Bdd, observation: tuple[Bdd, ...], obs_index: Bdd, h_vars: frozenset[str],
-           enc: Encoding) -> list[tuple[int, Bdd]]:
-    r"""The non-empty pieces (z, image /\ O^-1(z))."""
-    if len(observation) < SPLIT_BY_INDEX:
-        false = enc.bdd.false
-        return [(z, piece) for z, o in enumerate(observation) if (piece := image & o) != false]
-    return [(z, image & observation[z])
-            for (z,) in enc.rows(ops.relprod(image, obs_index, h_vars), ["zo"])]
+def _enumerate_sets(base: SymbolicPomdp, obs_index: Bdd) -> _Sets:
+    r"""The reachable supports breadth first from {q0}, a layer at a time: with the layer as
+    L(b, h) = \/_b (b = code /\ Y_b(h)) (b, then zo, then a on top of the order),
 
+        Pieces(b, a, zo, h') = \E h. L(b, h) /\ T(h, a, h') /\ ObsIdx(h', zo)
 
-def _enumerate_sets(base: SymbolicPomdp, obs_index: Bdd
-                    ) -> tuple[list[Bdd], dict[tuple[int, int, int], int], int]:
-    r"""The reachable supports Y_b breadth first from {q0}, the table (b, a, z) |-> b' with
-    Y_b' = Img(Y_b, a) /\ O^-1(z) (non-empty), and the number of layers."""
-    enc, h = base.enc, base.state
+    is one relational product for the whole layer, and its cofactors below (b, zo, a) are the
+    successor supports Upd(Y_b, a, z) in the primed copy, canonical, so new supports are
+    found by a dictionary lookup of the node."""
+    enc, bdd, h = base.enc, base.enc.bdd, base.state
     h_vars, unprime = enc.vars(h), enc.unpriming(h)
-    a_bits = enc.bits("a")
-    per_action = [ops.cofactor(base.trans, bits.literals(a_bits, a))
-                  for a in range(base.num_actions)]
-    supports, index = [base.initial], {base.initial: 0}
+    index_next = ops.rename(obs_index, enc.priming(h))
+    top = enc.vars(["b", "zo", "a"])
+    [(z0,)] = enc.rows(ops.relprod(base.initial, obs_index, h_vars), ["zo"])
+    supports, observation = [base.initial], [z0]
+    index = {ops.rename(base.initial, enc.priming(h)): 0}
     nexts: dict[tuple[int, int, int], int] = {}
-    depth, layer_end = 1, 1
-    for b, y in enumerate(supports):                 # grows: breadth-first
-        if b == layer_end:
-            depth, layer_end = depth + 1, len(supports)
-        for a, t_a in enumerate(per_action):
-            image = ops.image(t_a, y, h_vars, unprime)
-            for z, piece in _split(image, base.observation, obs_index, h_vars, enc):
-                target = index.setdefault(piece, len(supports))
-                if target == len(supports):
-                    supports.append(piece)
+    lo, hi, layers = 0, 1, 0
+    while lo < hi:
+        layers += 1
+        if hi > 1 << SETS_INDEX_BITS:
+            raise ValueError(f"more than 2^{SETS_INDEX_BITS} belief supports")
+        layer = bits.table_from(bdd, enc.bits("b"), lo, supports[lo:hi])
+        columns = (enc.bits("b")[-bits.width_of(hi):], enc.bits("a"), enc.bits("zo"))
+        pieces = ops.relprod(layer, base.trans, h_vars) & index_next
+        for cube, piece in backend.cofactors(pieces, top):
+            target = index.get(piece)
+            for b, a, z in product(*(bits.expand(cube, names) for names in columns)):
+                if target is None:
+                    target = index[piece] = len(supports)
+                    supports.append(ops.rename(piece, unprime))
+                    observation.append(z)
                 nexts[(b, a, z)] = target
-    return supports, nexts, depth
+        lo, hi = hi, len(supports)
+    return _Sets(supports, observation, nexts, layers)

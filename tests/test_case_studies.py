@@ -45,6 +45,7 @@ from frontend.cli import main
 from frontend.pps import read_pps
 from frontend.prism_parser import read_program
 from frontend.props import parse_ltl
+from test_table1 import VERDICTS as PPS_VERDICTS
 
 ROOT = Path(__file__).resolve().parents[1]
 PRISM = ROOT / "models" / "prism"
@@ -333,3 +334,41 @@ def test_spot_automaton_gives_the_same_verdict(name: str, k: int,
     result = _check_json(capsys, str(PRISM / f"{name}.prism"), "--props", str(PRISM / props),
                          "--property", OBJECTIVES[k - 1], "--ltl-backend", "spot")
     assert result["verdict"] == VERDICTS[name][k - 1]
+
+
+# Space Shuttle medium and large (the paper's Table 1 rows with 13 and 15 states), written by
+# hand from the authors' files: name -> (PRISM file, PPS file, paper |S|, |S| after the
+# reduction).  The verdict is the authors' file's, as tests/test_table1.py pins it (YES).
+SHUTTLES = {
+    "shuttle-medium": ("shuttle_medium.prism", "Space_shuttle/Space_shuttle - medium.txt",
+                       13, 27),
+    "shuttle-large": ("shuttle_large.prism", "Space_shuttle/Space_shuttle - hard.txt", 15, 31),
+}
+
+
+@pytest.mark.parametrize("name", SHUTTLES)
+def test_larger_shuttle_is_the_authors_file(name: str, external_models: Path) -> None:
+    prism, pps, size, _ = SHUTTLES[name]
+    model = build_explicit(read_program(PRISM / prism)).model
+    priority = state_priorities(model, parse_ltl(SHUTTLE_PARITY, "--parity").expr)
+    names = [str(dict(zip(model.variables, model.valuations[s]))["s"])
+             for s in range(model.num_states)]
+    ours = {names[s]: (priority[s], model.observation[s],
+                       {a: frozenset(names[t] for t, _ in dist)
+                        for a, dist in zip(model.actions, model.transitions[s])})
+            for s in range(model.num_states)}
+    assert len(ours) == model.num_states == size
+    _same_pomdp(ours, names[model.initial], read_pps(external_models / "pps-icra15" / pps))
+
+
+@pytest.mark.parametrize("name", SHUTTLES)
+def test_larger_shuttle_verdict_and_sizes_agree(name: str, external_models: Path,
+                                                capsys: pytest.CaptureFixture[str]) -> None:
+    prism, pps, size, reduced = SHUTTLES[name]
+    verdict = PPS_VERDICTS[pps]
+    ours = _check_json(capsys, str(PRISM / prism), "--parity", SHUTTLE_PARITY)
+    theirs = _check_json(capsys, str(external_models / "pps-icra15" / pps))
+    for result in (ours, theirs):
+        assert (result["states"], result["reduced_states"]) == (size, reduced)
+        assert result["verdict"] is verdict is True
+        assert result["controller_checked"] is True
