@@ -9,6 +9,8 @@ from __future__ import annotations
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
 
+from frontend.limits import check_states
+
 
 def bits(mask: int) -> Iterator[int]:
     """The members of ``mask`` in increasing order."""
@@ -94,8 +96,9 @@ class MaskPomdp:
         """Upd(Y, a, z) = Post(Y, a) & O^-1(z) for every z that can be observed next."""
         return self.split(self.post(support, action))
 
-    def reachable_supports(self) -> list[int]:
-        """Belief supports reachable from {q0} by Upd, in breadth-first order."""
+    def reachable_supports(self, max_states: int | None = None) -> list[int]:
+        """Belief supports reachable from {q0} by Upd, in breadth-first order; more than
+        ``max_states`` of them stop the search (:class:`frontend.limits.StateLimitReached`)."""
         start = 1 << self.initial
         seen = {start}
         order = [start]
@@ -105,4 +108,6 @@ class MaskPomdp:
                     if nxt not in seen:
                         seen.add(nxt)
                         order.append(nxt)
+                        check_states(len(order), max_states, "the belief supports",
+                                     f"{len(order)} supports found")
         return order

@@ -177,9 +177,9 @@ def with_priorities(model: ExplicitModel, priority: Sequence[int],
         successors.append(tuple(frozenset({sink}) for _ in model.actions))
         top = max(priority, default=1)
         priority.append(top if top % 2 == 1 else top + 1)
-        states += (_fresh(SINK, states),)
+        states += (fresh_name(SINK, states),)
         observation += (len(observations),)
-        observations += (_fresh(SINK, observations),)
+        observations += (fresh_name(SINK, observations),)
     return ExplicitPomdp(name=model.name, states=states, actions=model.actions,
                          observations=observations, observation=observation,
                          priority=tuple(priority), initial=model.initial,
@@ -195,7 +195,7 @@ def _successors(model: ExplicitModel, s: int, absorbing: bool,
                  for dist in model.transitions[s])
 
 
-def _fresh(name: str, taken: Sequence[str]) -> str:
+def fresh_name(name: str, taken: Sequence[str]) -> str:
     while name in taken:
         name += "'"
     return name

@@ -21,6 +21,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from frontend.limits import check_states
+
 from .cobuchi import CoBuchiPomdp
 from .masks import MaskPomdp, submasks
 
@@ -71,10 +73,13 @@ class BeliefObservationPomdp:
 
 
 class _Builder:
-    """Numbers observations on first sight and records their moves (forward construction)."""
+    """Numbers observations on first sight and records their moves (forward construction);
+    more than ``max_states`` product states (q, o) stop it (None: no limit)."""
 
-    def __init__(self, base: MaskPomdp) -> None:
+    def __init__(self, base: MaskPomdp, max_states: int | None) -> None:
         self.base = base
+        self.max_states = max_states
+        self.states = 0
         self.index: dict[ObsKey, int] = {}
         self.keys: list[ObsKey] = []
         self.move_obs: list[int] = []
@@ -87,6 +92,9 @@ class _Builder:
             self.index[key] = len(self.keys)
             self.keys.append(key)
             self.moves.append([])
+            self.states += key.support.bit_count()
+            check_states(self.states, self.max_states, "the belief-observation product",
+                         f"{self.states} states in {len(self.keys)} observations")
         return self.index[key]
 
     def add_move(self, o: int, rel: int, targets: tuple[int, ...]) -> None:
@@ -107,16 +115,17 @@ class _Builder:
             tuple(self.move_targets), tuple(map(tuple, preds)), 0)
 
 
-def guess_product(h: CoBuchiPomdp) -> BeliefObservationPomdp:
+def guess_product(h: CoBuchiPomdp, max_states: int | None = None) -> BeliefObservationPomdp:
     """G-hat: observations reachable from iota by consistent guesses (ALGORITHM.md 5).
 
     Moves: iota --R0--> <{q0}, R0> for R0 <= {q0} & Good;  <Y, R> --a--> the memory
     observations (Upd(Y, a, z), F) for each z, F = Post(R, a) & Upd(Y, a, z);
     (Y', F) --R'--> <Y', R'> for F <= R' <= Y' & Good, none at all (dead) if F is not inside Good.
-    Targets: T-hat = {(q, Y, R) | q in R}.
+    Targets: T-hat = {(q, Y, R) | q in R}.  More than ``max_states`` product states stop the
+    construction (:class:`frontend.limits.StateLimitReached`).
     """
     base, good = h.pomdp, h.good
-    b = _Builder(base)
+    b = _Builder(base, max_states)
     b.obs(ObsKey("init", 1 << base.initial, 0))
     o = 0
     while o < len(b.keys):  # b.keys grows during the loop: forward construction
@@ -137,9 +146,11 @@ def guess_product(h: CoBuchiPomdp) -> BeliefObservationPomdp:
     return b.finish(lambda key: key.guess if key.kind == "act" else 0)
 
 
-def support_product(g: MaskPomdp, target: int) -> BeliefObservationPomdp:
-    """The (state, support) product of ALGORITHM.md 8.2: (s, Y) --a--> (s', Upd(Y, a, O(s')))."""
-    b = _Builder(g)
+def support_product(g: MaskPomdp, target: int,
+                    max_states: int | None = None) -> BeliefObservationPomdp:
+    """The (state, support) product of ALGORITHM.md 8.2: (s, Y) --a--> (s', Upd(Y, a, O(s')))
+    with at most ``max_states`` states (s, Y), as :func:`guess_product`."""
+    b = _Builder(g, max_states)
     b.obs(ObsKey("support", 1 << g.initial, 0))
     o = 0
     while o < len(b.keys):

@@ -54,9 +54,11 @@ Progress = Callable[[str, dict[str, int]], None]
 
 @dataclass
 class _Run:
-    """Sizes and phase times of one run; ``progress(phase, stats)`` hears of each phase."""
+    """Sizes and phase times of one run; ``progress(phase, stats)`` hears of each phase;
+    ``max_states`` bounds the supports and the product (None: no bound)."""
 
     progress: Progress | None
+    max_states: int | None = None
     stats: dict[str, int] = field(default_factory=dict)
     times: dict[str, float] = field(default_factory=dict)
 
@@ -88,18 +90,20 @@ def fast_path(g: ExplicitPomdp, priorities: tuple[int, ...]) -> str | None:
 
 
 def solve(g: ExplicitPomdp, method: str = "auto", extract: bool = True,
-          progress: Progress | None = None) -> Solution:
+          progress: Progress | None = None, max_states: int | None = None) -> Solution:
     """Almost-sure parity under finite memory.
 
     method "general" always runs the full pipeline (3 -> 5 -> 6 -> 7); "reach" and "buchi"
     run the fast paths of ALGORITHM.md 8.2 / 8.4 on the (state, support) product and raise
     :class:`NotApplicable` when the objective is not of that kind; "auto" takes the fast path
     that applies, if any.  With ``extract=False`` no controller is built.  ``progress`` is
-    called with the name of each phase as it starts and the sizes known so far.
+    called with the name of each phase as it starts and the sizes known so far.  More than
+    ``max_states`` belief supports or product states stop the run
+    (:class:`frontend.limits.StateLimitReached`).
     """
     if method not in METHODS:
         raise ValueError(f"unknown method {method!r}; expected one of {', '.join(METHODS)}")
-    run = _Run(progress)
+    run = _Run(progress, max_states)
     priorities = normalise(g.priority)
     run.stats.update(states=g.num_states, reduced_states=reduced_size(g.priority))
     kind = classify(priorities)
@@ -108,7 +112,8 @@ def solve(g: ExplicitPomdp, method: str = "auto", extract: bool = True,
             raise NotApplicable(f"{method} fast path needs priorities {{0, 1}}; {kind.value}")
         winning = kind is PriorityClass.ALL_EVEN
         with run.phase("supports"):
-            run.stats.update(_supports_stats(to_mask_pomdp(g).reachable_supports()))
+            run.stats.update(_supports_stats(to_mask_pomdp(g).reachable_supports(
+                run.max_states)))
         run.stats.update(product_states=0, product_observations=0)
         controller = uniform_controller(g) if winning and extract else None
         return Solution(winning, controller, "trivial", kind.value, run.stats, run.times)
@@ -144,9 +149,9 @@ def _solve_general(g: ExplicitPomdp, priorities: tuple[int, ...], kind: Priority
         h = (cobuchi_as_is(g, priorities) if kind is PriorityClass.COBUCHI
              else parity_to_cobuchi(g, priorities))
     with run.phase("supports"):
-        run.stats.update(_supports_stats(h.pomdp.reachable_supports()))
+        run.stats.update(_supports_stats(h.pomdp.reachable_supports(run.max_states)))
     with run.phase("product"):
-        gh = guess_product(h)
+        gh = guess_product(h, run.max_states)
     run.stats.update(product_states=gh.count_states("act"), product_observations=gh.num_obs)
     with run.phase("fixpoints"):
         safe = safe_region(gh)
@@ -163,7 +168,7 @@ def _solve_fast(g: ExplicitPomdp, priorities: tuple[int, ...], method: str, extr
     with run.phase("product"):
         base: MaskPomdp = to_mask_pomdp(g)
         target = mask_of(s for s, p in enumerate(priorities) if p == 0)
-        gh = support_product(base, target)
+        gh = support_product(base, target, run.max_states)
     run.stats.update(_supports_stats([key.support for key in gh.keys]))
     run.stats.update(product_states=gh.count_states("support"), product_observations=gh.num_obs)
     with run.phase("fixpoints"):

@@ -122,6 +122,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except (InputError, NotApplicable, symbolic_solver.NotApplicable) as err:
         print(f"almostsure: error: {err}", file=sys.stderr)
         return EXIT_ERROR
+    except LimitReached as err:             # --max-states while verify or simulate load the model
+        print(f"almostsure: stopped: {err}", file=sys.stderr)
+        return EXIT_LIMIT
     except BrokenPipeError:                 # output piped into a command that stopped reading
         sys.stderr.close()
         return EXIT_ERROR
@@ -170,7 +173,8 @@ def _check_engine_options(args: argparse.Namespace) -> None:
 def _solve(loaded: Loaded, args: argparse.Namespace, display: ProgressDisplay) -> Solution:
     """Run the chosen engine on the loaded POMDP."""
     if args.engine == "explicit":
-        return solve(loaded.pomdp, method=args.method, progress=display.update)
+        return solve(loaded.pomdp, method=args.method, progress=display.update,
+                     max_states=args.max_states)
     return symbolic_solver.solve_symbolic(loaded.pomdp, layout=args.layout or "hybrid",
                                           method=args.method, reordering=args.reorder,
                                           progress=display.update)
@@ -270,7 +274,7 @@ def _report(loaded: Loaded, file: str, solution: Solution, check_message: str,
 
 def _verify(args: argparse.Namespace) -> int:
     loaded = load_model(args)
-    controller = read_controller(args.controller_file)
+    controller = read_controller(args.controller_file, loaded.pomdp)
     result = check_controller(loaded.pomdp, controller)
     print(result.explain())
     return EXIT_WINNING if result.ok else EXIT_NOT_WINNING
@@ -279,11 +283,7 @@ def _verify(args: argparse.Namespace) -> int:
 def _simulate(args: argparse.Namespace) -> int:
     loaded = load_model(args)
     g = loaded.pomdp
-    controller = read_controller(args.controller_file)
-    unknown = set().union(*controller.actions) - set(g.actions)
-    if unknown:
-        raise InputError(f"the controller plays actions the model does not have: "
-                         f"{', '.join(sorted(unknown))}", args.controller_file)
+    controller = read_controller(args.controller_file, g)
     rng = random.Random(args.seed)
     witnesses = 0
     for run in range(args.runs):

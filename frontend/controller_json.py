@@ -21,7 +21,8 @@ from pathlib import Path
 from typing import Any
 
 from .errors import InputError
-from .ir import Controller
+from .ir import Controller, ExplicitPomdp
+from .textfile import listing, read_text
 
 FORMAT = "almostsure-controller/1"
 
@@ -53,18 +54,38 @@ def write_controller(path: str | os.PathLike, controller: Controller, model: str
     write_atomically(path, json.dumps(controller_to_json(controller, model), indent=1) + "\n")
 
 
-def read_controller(path: str | os.PathLike) -> Controller:
-    """Read and validate a controller file; every mistake is an :class:`InputError`."""
+def read_controller(path: str | os.PathLike, model: ExplicitPomdp | None = None) -> Controller:
+    """Read and validate a controller file; every mistake is an :class:`InputError`.
+
+    With ``model``, the controller must also use only the model's actions and observations.
+    """
     file = str(path)
-    try:
-        text = Path(path).read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as err:
-        raise InputError(f"cannot read controller: {err}", file) from None
+    text = read_text(path)
     try:
         data = json.loads(text)
     except json.JSONDecodeError as err:
         raise InputError(f"invalid JSON: {err.msg}", file, err.lineno, err.colno) from None
-    return controller_from_json(data, file)
+    except RecursionError:
+        raise InputError("invalid JSON: nested too deeply, expected a controller object",
+                         file) from None
+    except ValueError:                        # an integer beyond Python's limit on digits
+        raise InputError("invalid JSON: a number with too many digits, expected node ids",
+                         file) from None
+    controller = controller_from_json(data, file)
+    if model is not None:
+        check_names(controller, model, file)
+    return controller
+
+
+def check_names(controller: Controller, model: ExplicitPomdp, file: str) -> None:
+    """Every action and observation the controller names must exist in ``model``."""
+    for what, used, known in (
+            ("actions", set().union(*controller.actions), model.actions),
+            ("observations", {z for _, _, z in controller.update}, model.observations)):
+        unknown = sorted(used - set(known))
+        _require(not unknown, f"the controller uses {what} the model does not have: "
+                              f"{listing(unknown)} (the model's {what}: {listing(known)})",
+                 file)
 
 
 def _require(cond: bool, message: str, file: str) -> None:
@@ -85,10 +106,12 @@ def controller_from_json(data: Any, file: str = "<controller>") -> Controller:
         acts = node.get("actions")
         _require(isinstance(acts, list) and all(isinstance(a, str) for a in acts),
                  f"nodes[{i}].actions must be a list of action names", file)
+        _require(acts, f"nodes[{i}].actions is empty, expected the actions the node plays", file)
         labels.append(str(node.get("label", "")))
         actions.append(frozenset(acts))
     _require(isinstance(initial, list) and all(_is_node(m, len(nodes)) for m in initial),
              "\"initial\" must be a list of node ids", file)
+    _require(initial, "\"initial\" is empty, expected at least one node id", file)
     _require(isinstance(updates, list), "\"updates\" must be a list", file)
     update: dict[tuple[int, str, str], frozenset[int]] = {}
     for i, entry in enumerate(updates):
@@ -98,7 +121,11 @@ def controller_from_json(data: Any, file: str = "<controller>") -> Controller:
               and all(_is_node(m, len(nodes)) for m in entry["next"]))
         _require(ok, f"updates[{i}] must have a node id, an action, an observation and a "
                      f"list \"next\" of node ids", file)
+        _require(entry["next"], f"updates[{i}].next is empty, expected at least one node id",
+                 file)
         key = (entry["node"], entry["action"], entry["observation"])
+        _require(key[1] in actions[key[0]], f"updates[{i}] is for action {key[1]!r}, which "
+                                            f"node {key[0]} does not play", file)
         _require(key not in update, f"updates[{i}] repeats node {key[0]}, action {key[1]!r}, "
                                     f"observation {key[2]!r}", file)
         update[key] = frozenset(entry["next"])

@@ -24,6 +24,7 @@ from pathlib import Path
 
 from .errors import InputError
 from .ir import ExplicitModel
+from .textfile import read_text
 
 _TOLERANCE = 1e-6
 _STATE = re.compile(r"state\s+(\d+)\s*(\{\s*(\d+)\s*\})?\s*(\[[^\]]*\])?\s*(.*)$")
@@ -34,14 +35,8 @@ _HEADERS = ("@type", "@value_type", "@parameters", "@reward_models", "@nr_states
 
 
 def read_drn(path: str | os.PathLike) -> ExplicitModel:
-    file = str(path)
-    try:
-        text = Path(path).read_bytes().decode("utf-8")
-    except OSError as err:
-        raise InputError(f"cannot read file: {err.strerror}", file) from None
-    except UnicodeDecodeError as err:
-        raise InputError(f"invalid UTF-8 byte 0x{err.object[err.start]:02x}", file) from None
-    return parse_drn(text, file)
+    """Read and parse the DRN file at ``path`` (UTF-8)."""
+    return parse_drn(read_text(path), str(path))
 
 
 def parse_drn(text: str, file: str = "<input>") -> ExplicitModel:
@@ -76,15 +71,21 @@ def parse_drn(text: str, file: str = "<input>") -> ExplicitModel:
 
 
 def _split_header(lines: list[tuple[int, str]], file: str):
+    """The header entries, key -> (value, line), and the lines after ``@model``; a header
+    without a value on its own line takes the next line (``@nr_states`` then ``15``)."""
     header: dict[str, tuple[str, int]] = {}
+    key = ""
     for i, (n, line) in enumerate(lines):
         if line == "@model":
             return header, lines[i + 1:]
         if line.startswith("@"):
             key, _, value = line.partition(":") if ":" in line else line.partition(" ")
-            if key.strip() not in _HEADERS:
-                raise InputError(f"unknown header {key.strip()!r}", file, n, 1)
-            header[key.strip()] = (value.strip(), n)
+            key = key.strip()
+            if key not in _HEADERS:
+                raise InputError(f"unknown header {key!r}", file, n, 1)
+            header[key] = (value.strip(), n)
+        elif key and not header[key][0]:
+            header[key] = (line, n)
     raise InputError("expected '@model' before the states", file, lines[-1][0] if lines else 1, 1)
 
 
@@ -116,6 +117,8 @@ def _model(states, actions, kind: str, header, file: str) -> ExplicitModel:
     n = len(states)
     if n == 0:
         raise InputError("the model has no states", file)
+    _check_count(header, "@nr_states", n, "states", file)
+    _check_count(header, "@nr_choices", sum(map(len, actions)), "choices", file)
     initial = [s for s, _, labels in states if "init" in labels]
     if len(initial) != 1:
         raise InputError(f"expected exactly one initial state ('init'), found {len(initial)}",
@@ -129,6 +132,8 @@ def _model(states, actions, kind: str, header, file: str) -> ExplicitModel:
     for s, row in enumerate(actions):
         by_name = {}
         for name, dist, line in row:
+            if name in by_name:
+                raise InputError(f"action {name} of state {s} is given twice", file, line, 1)
             if not dist:
                 raise InputError(f"action {name} of state {s} has no transitions", file, line, 1)
             if abs(sum(p for _, p in dist) - 1) > _TOLERANCE:
@@ -159,6 +164,19 @@ def _model(states, actions, kind: str, header, file: str) -> ExplicitModel:
         transitions=tuple(transitions),
         labels={name: frozenset(members) for name, members in labels.items()},
         variables=("state",), valuations=tuple((s,) for s in range(n)))
+
+
+def _check_count(header: dict[str, tuple[str, int]], key: str, found: int, what: str,
+                 file: str) -> None:
+    """The count a header such as ``@nr_states`` announces must be the one found."""
+    if key not in header:
+        return
+    value, line = header[key]
+    if not value.isdigit():
+        raise InputError(f"expected a number after {key}, found {value[:40]!r}", file, line, 1)
+    if int(value) != found:
+        raise InputError(f"{key} announces {int(value)} {what}, but the model has {found}",
+                         file, line, 1)
 
 
 def _check_actions_per_observation(actions, observation_ids, file: str) -> None:

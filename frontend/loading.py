@@ -36,6 +36,7 @@ from .prism_parser import read_program
 from .props import Atom, Formula, Property, parse_ltl, parse_property, read_properties, \
     select_property, show
 from .spot_backend import spot_translate
+from .textfile import listing
 
 PRISM_SUFFIXES = (".prism", ".nm", ".pm")
 
@@ -105,6 +106,21 @@ def add_model_arguments(parser: argparse.ArgumentParser) -> None:
     group.add_argument("--disabled-to-sink", action="store_true",
                        help="PRISM models: allow states with the same observation to enable "
                             "different actions; playing a disabled action then loses")
+    group.add_argument("--max-states", type=_positive, metavar="N",
+                       help="explicit engine: stop cleanly (exit status 3) when building the "
+                            "model, the belief supports or the belief product creates more "
+                            "than N states (default: no limit)")
+
+
+def _positive(text: str) -> int:
+    """An option value that must be a positive integer."""
+    try:
+        value = int(text)
+    except ValueError:
+        value = 0
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, found {text!r}")
+    return value
 
 
 def load_model(args: argparse.Namespace) -> Loaded:
@@ -133,7 +149,7 @@ def _load_prism(args: argparse.Namespace) -> Loaded:
         constants.update(parse_constants(text))
     program = read_program(args.file)
     built = build_explicit(program, constants, fix_deadlocks=not args.no_fix_deadlocks,
-                           disabled_to_sink=args.disabled_to_sink)
+                           disabled_to_sink=args.disabled_to_sink, max_states=args.max_states)
     for warning in built.warnings:
         print(f"almostsure: warning: {warning}", file=sys.stderr)
     info = {"choices": built.stats["choices"], "observations": built.stats["observations"]}
@@ -180,8 +196,8 @@ def _expression(text: str, option: str):
 def _automaton_objective(model: ExplicitModel, args: argparse.Namespace, info: dict[str, Any],
                          constants: Mapping[str, Any] | None = None) -> Loaded:
     if args.ltl is not None:
-        return _ltl_objective(model, parse_ltl(args.ltl), args.ltl_backend, "--ltl", info,
-                              constants)
+        return _ltl_objective(model, parse_ltl(args.ltl, "--ltl"), args.ltl_backend, "--ltl",
+                              info, constants)
     el = read_hoa(args.hoa)
     ap_states = {}
     for ap in el.aps:
@@ -260,6 +276,9 @@ def _property(args: argparse.Namespace) -> Property:
         raise InputError("a PRISM model needs a property: --prop 'Pmax=? [F \"goal\"]' or "
                          "--props FILE.props [--property NAME_OR_INDEX]", args.file)
     props = read_properties(args.props)
+    if not props:
+        raise InputError("no property in the file, expected one such as "
+                         "Pmax=? [ F \"goal\" ]", args.props)
     if args.property is None:
         if len(props) != 1:
             raise InputError(f"{len(props)} properties in the file: choose one with --property "
@@ -272,8 +291,8 @@ def _named_states(model: ExplicitModel, names: str, option: str) -> frozenset[in
     states: frozenset[int] = frozenset()
     for name in (n.strip() for n in names.split(",")):
         if name not in model.labels:
-            known = ", ".join(sorted(model.labels)[:10])
-            raise InputError(f"{option}: unknown state {name!r} (states: {known}, ...)")
+            raise InputError(f"unknown state {name!r}, expected a state name of the file "
+                             f"(states: {listing(sorted(model.labels))})", option)
         states |= model.labels[name]
     return states
 

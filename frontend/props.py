@@ -54,13 +54,13 @@ from __future__ import annotations
 
 import os
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any, ClassVar, Sequence, Union
 
 from lark import Lark, Token, Transformer, v_args
 from lark.exceptions import UnexpectedCharacters, UnexpectedToken, VisitError
 
 from frontend.errors import InputError, line_column
+from frontend.textfile import read_text
 from frontend.prism_ast import (Binary, Call, Constant, Expr, Ite, LabelRef, Literal, Name, Pos,
                                 Unary)
 
@@ -387,14 +387,7 @@ def parse_properties(text: str, file: str = "<input>") -> tuple[Property, ...]:
 
 def read_properties(path: str | os.PathLike) -> tuple[Property, ...]:
     """Read and parse the properties file at ``path`` (UTF-8, optional byte-order mark)."""
-    file = str(path)
-    try:
-        text = Path(path).read_bytes().decode("utf-8-sig")
-    except OSError as err:
-        raise InputError(f"cannot read file: {err.strerror}", file) from None
-    except UnicodeDecodeError as err:
-        raise InputError(f"not a UTF-8 text file (byte {err.start})", file) from None
-    return parse_properties(text, file)
+    return parse_properties(read_text(path), str(path))
 
 
 def select_property(props: Sequence[Property], name_or_index: str, file: str) -> Property:

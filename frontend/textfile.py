@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+from collections.abc import Sequence
 from pathlib import Path
 
 from .errors import InputError
@@ -27,6 +28,11 @@ def read_text(path: str | os.PathLike) -> str:
         column = len(data[line_start:err.start].decode("utf-8", errors="replace")) + 1
         raise InputError(f"invalid UTF-8 byte 0x{data[err.start]:02x}, expected a UTF-8 text "
                          f"file", file, line, column) from None
+
+
+def listing(names: Sequence[str], limit: int = 10) -> str:
+    """``names`` for a message, comma-separated; past ``limit`` of them, ``...``."""
+    return ", ".join(names[:limit]) + (", ..." if len(names) > limit else "")
 
 
 def quote(text: str, limit: int = 40) -> str:

@@ -50,6 +50,8 @@ from __future__ import annotations
 
 import os
 import re
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from itertools import combinations
 from typing import Callable, Union
@@ -64,6 +66,7 @@ _SHOWN_LENGTH = 40
 _MAX_INT = 2 ** 31 - 1
 _MAX_CHECKED_SETS = 16
 _MAX_SIMPLIFIED_APS = 12
+_MAX_NESTING = 100  # levels of '(' and '!' in a label or an acceptance condition
 
 _TOKEN = re.compile(r"""
     (?P<ws>[ \t\r\n]+)
@@ -242,6 +245,7 @@ class _Parser:
         self.move_state_sets = move_state_sets
         self.tokens = self.tokenize()
         self.pos = 0
+        self.depth = 0
         self.starts: list[_Token] = []
 
     # ---- tokens and errors
@@ -268,6 +272,18 @@ class _Parser:
         if token.kind == HEADER:
             return f"'{token.text}:'"
         return f"'{_shorten(token.text)}'"
+
+    @contextmanager
+    def nested(self, token: _Token, what: str) -> Iterator[None]:
+        """One more level of '(' or '!' at ``token`` in ``what``; too many is an error."""
+        self.depth += 1
+        if self.depth > _MAX_NESTING:
+            raise self.error(f"{what} nested more than {_MAX_NESTING} levels deep, expected a "
+                             f"flatter expression", token)
+        try:
+            yield
+        finally:
+            self.depth -= 1
 
     def tokenize(self) -> list[_Token]:
         text, pos = self.text, 0
@@ -531,7 +547,8 @@ class _Parser:
         token = self.peek()
         if token.kind == PUNCT and token.text == "(":
             self.advance()
-            inner = self.acc_or(header)
+            with self.nested(token, "acceptance condition"):
+                inner = self.acc_or(header)
             self.expect_punct(")", "to close the parenthesis in the acceptance condition")
             return inner
         if token.kind == IDENT and token.text in ("t", "f"):
@@ -618,27 +635,29 @@ class _Parser:
         return expr
 
     def label_expr(self, header: _Header, check_aps: bool) -> Label:
-        left = self.label_and(header, check_aps)
+        parts = [self.label_and(header, check_aps)]
         while self.is_punct("|"):
             self.advance()
-            left = _Binary("|", left, self.label_and(header, check_aps))
-        return left
+            parts.append(self.label_and(header, check_aps))
+        return _balanced("|", parts)
 
     def label_and(self, header: _Header, check_aps: bool) -> Label:
-        left = self.label_unary(header, check_aps)
+        parts = [self.label_unary(header, check_aps)]
         while self.is_punct("&"):
             self.advance()
-            left = _Binary("&", left, self.label_unary(header, check_aps))
-        return left
+            parts.append(self.label_unary(header, check_aps))
+        return _balanced("&", parts)
 
     def label_unary(self, header: _Header, check_aps: bool) -> Label:
         token = self.peek()
         if token.kind == PUNCT and token.text == "!":
             self.advance()
-            return _Not(self.label_unary(header, check_aps))
+            with self.nested(token, "label"):
+                return _Not(self.label_unary(header, check_aps))
         if token.kind == PUNCT and token.text == "(":
             self.advance()
-            inner = self.label_expr(header, check_aps)
+            with self.nested(token, "label"):
+                inner = self.label_expr(header, check_aps)
             self.expect_punct(")", "to close the parenthesis in the label")
             return inner
         if token.kind == IDENT and token.text in ("t", "f"):
@@ -809,6 +828,15 @@ class _Parser:
                         f"{{{letter}}}: to {_describe(e1)} ({self.where(e1.token)}) and to "
                         f"{_describe(e2)} ({self.where(e2.token)}) (only deterministic automata "
                         "are accepted)", e2.token)
+
+
+def _balanced(op: str, parts: list[Label]) -> Label:
+    """``parts[0] op parts[1] op ...`` as a tree of logarithmic depth (``&`` and ``|`` are
+    associative), so that long chains do not exhaust the recursion of the evaluators."""
+    while len(parts) > 1:
+        parts = [_Binary(op, *parts[i:i + 2]) if i + 1 < len(parts) else parts[i]
+                 for i in range(0, len(parts), 2)]
+    return parts[0]
 
 
 def _state_name(state: _State | None, number: int) -> str:
