@@ -18,6 +18,7 @@ import random
 import resource
 import sys
 import time
+from pathlib import Path
 from collections.abc import Sequence
 from typing import Any
 
@@ -27,13 +28,15 @@ from explicit.simulate import simulate, witnessed
 from explicit.solver import METHODS, NotApplicable, Solution, solve
 from symbolic import solver as symbolic_solver
 from symbolic.backend import counting_nodes
+from symbolic.cobuchi import normalised
 from symbolic.supports import LAYOUTS
 
 from .controller_dot import controller_to_dot
 from .controller_json import read_controller, write_atomically, write_controller
 from .errors import InputError
 from .limits import LimitReached, Limits
-from .loading import Loaded, add_model_arguments, load_model
+from .loading import PRISM_SUFFIXES, Loaded, add_model_arguments, load_model
+from .loading_symbolic import SymbolicLoaded, load_symbolic
 from .progress import ProgressDisplay
 from .automata.hoa import write_hoa
 from .ltl.translate import translate
@@ -138,7 +141,7 @@ def _check(args: argparse.Namespace) -> int:
         with counting_nodes() as nodes, \
                 Limits(args.timeout, args.max_memory, args.max_nodes, nodes.live_nodes), display:
             display.update("parse", {})
-            loaded = load_model(args)
+            loaded = _load(args)
             parse_time = time.perf_counter() - start
             solution = _solve(loaded, args, display)
             checked, check_message, check_time = _check_witness(loaded, solution, args, display)
@@ -170,24 +173,44 @@ def _check_engine_options(args: argparse.Namespace) -> None:
                          "explicit", args.file)
 
 
-def _solve(loaded: Loaded, args: argparse.Namespace, display: ProgressDisplay) -> Solution:
-    """Run the chosen engine on the loaded POMDP."""
+def _load(args: argparse.Namespace) -> Loaded | SymbolicLoaded:
+    """The model with its objective: a PRISM program goes straight to BDDs for the symbolic
+    engine; every other input (and every input of the explicit engine) is read state by
+    state."""
+    if args.engine == "symbolic" and Path(args.file).suffix.lower() in PRISM_SUFFIXES:
+        return load_symbolic(args)
+    return load_model(args)
+
+
+def _solve(loaded: Loaded | SymbolicLoaded, args: argparse.Namespace,
+           display: ProgressDisplay) -> Solution:
+    """Run the chosen engine on the loaded POMDP.  The symbolic engine's default layout is
+    "sets" for a PRISM program whose objective has a fast path (reachability, Buchi), and
+    "hybrid" otherwise (symbolic/README.md gives the measurements)."""
     if args.engine == "explicit":
         return solve(loaded.pomdp, method=args.method, progress=display.update,
                      max_states=args.max_states)
-    return symbolic_solver.solve_symbolic(loaded.pomdp, layout=args.layout or "hybrid",
-                                          method=args.method, reordering=args.reorder,
-                                          progress=display.update)
+    if isinstance(loaded, Loaded):
+        return symbolic_solver.solve_symbolic(loaded.pomdp, layout=args.layout or "hybrid",
+                                              method=args.method, reordering=args.reorder,
+                                              progress=display.update)
+    m = loaded.pomdp
+    fast = symbolic_solver.fast_path(normalised(m)) is not None and args.method != "general"
+    return symbolic_solver.solve_pomdp(m, args.layout or ("sets" if fast else "hybrid"),
+                                       args.method, progress=display.update)
 
 
-def _check_witness(loaded: Loaded, solution: Solution, args: argparse.Namespace,
+def _check_witness(loaded: Loaded | SymbolicLoaded, solution: Solution,
+                   args: argparse.Namespace,
                    display: ProgressDisplay) -> tuple[bool | None, str, float]:
-    """Run the independent checker on a YES controller (unless --no-check)."""
+    """Run the independent checker on a YES controller (unless --no-check); a model on BDDs
+    is built state by state for it (``--max-states`` bounds that build)."""
     if not solution.verdict or args.no_check:
         return None, "not checked (--no-check)", 0.0
     display.update("check", solution.stats)
     t0 = time.perf_counter()
-    result = check_controller(loaded.pomdp, solution.controller)
+    g = loaded.pomdp if isinstance(loaded, Loaded) else load_model(args).pomdp
+    result = check_controller(g, solution.controller)
     if not result.ok:
         print("almostsure: internal error: the independent checker rejected the "
               "controller:\n" + result.explain(), file=sys.stderr)
@@ -195,7 +218,7 @@ def _check_witness(loaded: Loaded, solution: Solution, args: argparse.Namespace,
 
 
 def _write_outputs(args: argparse.Namespace, loaded: Loaded, solution: Solution) -> None:
-    name = loaded.pomdp.name
+    name = loaded.name
     if solution.controller is not None:
         if args.controller:
             write_controller(args.controller, solution.controller, name)
@@ -221,7 +244,7 @@ def result_object(loaded: Loaded, args: argparse.Namespace, solution: Solution,
     stats = solution.stats
     result = {
         "file": args.file,
-        "model": loaded.pomdp.name,
+        "model": loaded.name,
         "engine": args.engine,
         "method": solution.method,
         "verdict": solution.verdict,
@@ -246,13 +269,12 @@ def result_object(loaded: Loaded, args: argparse.Namespace, solution: Solution,
 def _report(loaded: Loaded, file: str, solution: Solution, check_message: str,
             times: dict[str, float], args: argparse.Namespace) -> str:
     stats = solution.stats
-    model = loaded.pomdp
     verdict = ("YES: a finite-memory controller wins almost surely" if solution.verdict
                else "NO: no finite-memory controller wins almost surely")
     sizes = (f"{stats['states']} states, {stats['reduced_states']} after the reduction, "
              f"{stats['supports']} belief supports (largest {stats['max_support']}), "
              f"{stats['product_states']} product states")
-    lines = [f"model:      {model.name or file} ({file})"]
+    lines = [f"model:      {loaded.name or file} ({file})"]
     lines += [f"{key + ':':11} {value}" for key, value in loaded.describe]
     lines += [f"verdict:    {verdict}",
               f"why:        {solution.reason} [{solution.method}]",
@@ -267,7 +289,7 @@ def _report(loaded: Loaded, file: str, solution: Solution, check_message: str,
                      f"{', ' + ', '.join(written) if written else ''}; {check_message}")
     elif getattr(solution, "product", None) is not None:
         lines += [f"why not:    {line}" for line in
-                  why_not(model, solution.product, solution.region)]
+                  why_not(loaded.pomdp, solution.product, solution.region)]
     lines.append("time:       " + ", ".join(f"{phase} {t:.3f}s" for phase, t in times.items()))
     return "\n".join(lines)
 

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import argparse
 import sys
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -55,6 +55,10 @@ class Loaded:
     reach_target: frozenset[int] | None = None
     info: dict[str, Any] = field(default_factory=dict)
     describe: tuple[tuple[str, str], ...] = ()
+
+    @property
+    def name(self) -> str:
+        return self.pomdp.name
 
     @property
     def probabilities(self) -> Any:
@@ -160,15 +164,15 @@ def _objective(model: ExplicitModel, args: argparse.Namespace, info: dict[str, A
                constants: Mapping[str, Any]) -> Loaded:
     """Apply the objective the options give (--parity, --ltl, --hoa, --prop or --props)."""
     if args.parity is not None:
-        _only_one(args, "parity")
-        expr = _expression(args.parity, "--parity")
+        only_one_objective(args, "parity")
+        expr = option_expression(args.parity, "--parity")
         priority = state_priorities(model, expr, constants, "--parity")
         return Loaded(with_priorities(model, priority), model, None, dict(info, objective="parity"),
                       (("objective", f"parity {args.parity}"),))
     if args.ltl is not None or args.hoa is not None:
-        _only_one(args, "ltl" if args.ltl is not None else "hoa")
+        only_one_objective(args, "ltl" if args.ltl is not None else "hoa")
         return _automaton_objective(model, args, info, constants)
-    prop = _property(args)
+    prop = selected_property(args)
     sat = lambda expr: states_satisfying(model, expr, constants, prop.file)  # noqa: E731
     objective = classify(prop, sat)
     if objective is None:
@@ -176,7 +180,7 @@ def _objective(model: ExplicitModel, args: argparse.Namespace, info: dict[str, A
     return _with_objective(model, objective, prop.text, info)
 
 
-def _only_one(args: argparse.Namespace, chosen: str) -> None:
+def only_one_objective(args: argparse.Namespace, chosen: str) -> None:
     given = [name for name in ("prop", "props", "ltl", "hoa", "parity")
              if getattr(args, name) is not None]
     if len(given) > 1:
@@ -184,7 +188,7 @@ def _only_one(args: argparse.Namespace, chosen: str) -> None:
                          + ", not several", args.file)
 
 
-def _expression(text: str, option: str):
+def option_expression(text: str, option: str):
     """A PRISM expression given on the command line."""
     formula = parse_ltl(text, option)
     if not isinstance(formula, Atom):
@@ -199,14 +203,7 @@ def _automaton_objective(model: ExplicitModel, args: argparse.Namespace, info: d
         return _ltl_objective(model, parse_ltl(args.ltl, "--ltl"), args.ltl_backend, "--ltl",
                               info, constants)
     el = read_hoa(args.hoa)
-    ap_states = {}
-    for ap in el.aps:
-        label = ap[1:-1] if len(ap) > 1 and ap[0] == ap[-1] == '"' else ap  # "goal" is goal
-        if label not in model.labels:
-            known = ", ".join(sorted(model.labels)) or "none"
-            raise InputError(f"atomic proposition {ap!r} of the automaton is not a label of "
-                             f"the model (labels: {known})", args.hoa)
-        ap_states[ap] = model.labels[label]
+    ap_states = automaton_labels(el.aps, model.labels, args.hoa)
     automaton = minimize(to_parity(el, _letters(model, ap_states, el.aps)))
     return _product(model, automaton, ap_states, f"automaton {args.hoa}", info)
 
@@ -220,6 +217,20 @@ def _ltl_objective(model: ExplicitModel, formula: Formula, backend: str, file: s
     automaton = (spot_translate(formula, letters) if backend == "spot"
                  else translate(formula, letters))
     return _product(model, automaton, ap_states, f"LTL {show(formula)}", info)
+
+
+def automaton_labels(aps: Sequence[str], labels: Mapping[str, Any], file: str) -> dict[str, Any]:
+    """The label (of ``labels``) that each atomic proposition of an automaton names: ``goal``
+    or ``"goal"``; InputError for an AP that is not a label."""
+    found = {}
+    for ap in aps:
+        label = ap[1:-1] if len(ap) > 1 and ap[0] == ap[-1] == '"' else ap
+        if label not in labels:
+            known = ", ".join(sorted(labels)) or "none"
+            raise InputError(f"atomic proposition {ap!r} of the automaton is not a label of "
+                             f"the model (labels: {known})", file)
+        found[ap] = labels[label]
+    return found
 
 
 def _letters(model: ExplicitModel, ap_states: dict[str, frozenset[int]],
@@ -267,7 +278,7 @@ def _with_objective(model: ExplicitModel, objective: Objective, text: str,
                   (("objective", f"{text} [{objective.kind}]"),))
 
 
-def _property(args: argparse.Namespace) -> Property:
+def selected_property(args: argparse.Namespace) -> Property:
     if args.prop is not None and args.props is not None:
         raise InputError("give either --prop or --props, not both", args.file)
     if args.prop is not None:
