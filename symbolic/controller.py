@@ -32,6 +32,9 @@ def _label(gh: BeliefPomdp, key: Key) -> str:
         return "{" + ", ".join(layout.base.name_of(c) for c in sorted(codes)) + "}"
 
     label = "Y=" + names(list(at.values()))
+    size = layout.size_of(key[:n])
+    if size > len(at):
+        label = label[:-1] + f", ...}} ({size} states)"
     if gh.guesses:
         label += " R=" + names([at[k] for k in bits.positions(key[n], layout.positions)])
     return label

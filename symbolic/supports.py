@@ -43,7 +43,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
-from itertools import product
+from itertools import islice, product
 
 from . import backend, bits, ops
 from .backend import Bdd
@@ -68,7 +68,8 @@ class SupportLayout:
     state's own groups in the sets layout).  ``rounds`` is the number of breadth-first layers
     of supports.  ``describe(values)`` takes the values of the support groups ``support`` (as
     ``Encoding.rows`` decodes them) and returns the support's observation and its states by
-    position; ``observation_of(values)`` the observation alone.
+    position (in the sets layout at most LABEL_STATES of them); ``observation_of(values)``
+    the observation alone, ``size_of(values)`` the number of states.
     """
 
     name: str
@@ -87,6 +88,7 @@ class SupportLayout:
     rounds: int
     describe: Callable[[tuple[int, ...]], tuple[int, dict[int, StateCode]]]
     observation_of: Callable[[tuple[int, ...]], int]
+    size_of: Callable[[tuple[int, ...]], int]
 
     @property
     def enc(self) -> Encoding:
@@ -190,7 +192,8 @@ def full_layout(base: SymbolicPomdp, marks: Mapping[str, Bdd], guesses: bool) ->
     marked = {m: ops.relprod(at, pred, enc.vars(h)) & member for m, pred in marks.items()}
     return SupportLayout("full", base, ("z", "y"), ("j",), width, member, delta, (delta, *upd),
                          marked, start & enc.eq("j", j0), supports, count, largest, rounds,
-                         describe, lambda values: values[0])
+                         describe, lambda values: values[0],
+                         lambda values: bin(values[1]).count("1"))
 
 
 def hybrid_layout(base: SymbolicPomdp, marks: Mapping[str, Bdd],
@@ -266,9 +269,12 @@ def hybrid_layout(base: SymbolicPomdp, marks: Mapping[str, Bdd],
                          enc.eq("b", 0) & enc.eq("i", 0), bits.less_than(bdd, b_bits,
                                                                           len(supports)),
                          len(supports), width, depth[-1], describe,
-                         lambda values: obs_of[supports[values[0]][0]])
+                         lambda values: obs_of[supports[values[0]][0]],
+                         lambda values: len(supports[values[0]]))
 
 
+LABEL_STATES = 20
+"""The sets layout names at most this many states of a support (in controller labels)."""
 SETS_INDEX_BITS = 32
 """Width of the support index b of the sets layout, declared before the supports are known
 (unused high bits cost nothing: they are 0 in every BDD)."""
@@ -302,13 +308,16 @@ def sets_layout(base: SymbolicPomdp, marks: Mapping[str, Bdd], guesses: bool) ->
 
     def describe(values: tuple[int, ...]) -> tuple[int, dict[int, StateCode]]:
         b = values[0]
-        return observation_at[b], dict(enumerate(sorted(enc.rows(supports[b], h))))
+        shown = sorted(islice(enc.rows(supports[b], h), LABEL_STATES))
+        return observation_at[b], dict(enumerate(shown))
 
-    largest = max(int(bdd.count(y, nvars=len(enc.vars(h)))) for y in supports)
+    sizes = [int(bdd.count(y, nvars=len(enc.vars(h)))) for y in supports]
+    largest = max(sizes)
     return SupportLayout("sets", base, ("b",), h, 0, member, base.trans & upd,
                          (base.trans, upd), marked, enc.eq("b", 0) & base.initial,
                          bits.less_than(bdd, enc.bits("b"), len(supports)), len(supports),
-                         largest, found.layers, describe, lambda values: observation_at[values[0]])
+                         largest, found.layers, describe, lambda values: observation_at[values[0]],
+                         lambda values: sizes[values[0]])
 
 
 @dataclass(frozen=True)

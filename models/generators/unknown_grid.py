@@ -34,6 +34,13 @@ from the trap or, moving south or (by a lateral slip) east or west, from the cel
 it, and every action is risky from some start cell: east from (N-3, N-1) enters the trap,
 south from (N-2, N-2), and north and west enter it by a lateral slip from the same two cells.
 So the first move already ends in the trap with positive probability.
+
+``--lamps K``: K lamps in the room, each switching on or off at random (probability 1/2)
+at every step, which the robot can neither see nor use (one module ``lampI`` each,
+synchronised on every action).  The answer does not change, but every belief support holds
+all 2^K lamp settings: a family whose supports grow by the factor 2^K at the same shape,
+which isolates what a support's size costs each engine (states N^2 * 2^K, supports as
+without lamps).
 """
 
 from __future__ import annotations
@@ -67,7 +74,19 @@ def step(d: str, n: int, obstacles: set[tuple[int, int]]) -> str:
     return f"({var}'=block{d} ? {var} : {move})"
 
 
-def generate(n: int, slip: float | None, obstacles: list[tuple[int, int]], command: str) -> str:
+def lamps(k: int) -> list[str]:
+    """K modules of one hidden Boolean each, set at random on every action."""
+    if k == 0:
+        return []
+    out = ["module lamp1", "  on1 : bool init false;"]
+    out += [f"  [{a}] true -> 0.5:(on1'=true) + 0.5:(on1'=false);" for a in ("place", *ACTIONS)]
+    out += ["endmodule", ""]
+    out += [f"module lamp{i} = lamp1 [on1=on{i}] endmodule" for i in range(2, k + 1)]
+    return out + [""]
+
+
+def generate(n: int, slip: float | None, obstacles: list[tuple[int, int]], command: str,
+             hidden_lamps: int = 0) -> str:
     if n < 3:
         raise SystemExit("unknown_grid.py: N must be at least 3")
     goal, trap = (n - 1, n - 1), (n - 2, n - 1)
@@ -93,6 +112,11 @@ def generate(n: int, slip: float | None, obstacles: list[tuple[int, int]], comma
     w("// the trap or an obstacle starts again, so the start is uniform over the other cells.")
     w("// Then phase 2: north, east, south, west; a move into the border or an obstacle does")
     w("// nothing.  Outside the goal and the trap the robot observes nothing.")
+    if hidden_lamps:
+        w(f"// {hidden_lamps} hidden lamps switch on or off at random (probability 1/2) at every"
+          " step;")
+        w("// the robot neither sees nor uses them: every belief support holds all their"
+          " settings.")
     if slip is None:
         w("// Answer YES: N-1 moves north and N-1 west put every start cell in the top-left")
         w("// corner without crossing the trap (only east and south moves enter it); from")
@@ -154,6 +178,7 @@ def generate(n: int, slip: float | None, obstacles: list[tuple[int, int]], comma
         w(f"  [{a}] goal | trap -> true;")
     w("endmodule")
     w("")
+    out += lamps(hidden_lamps)
     w('label "goal" = goal;')
     w('label "trap" = trap;')
     return "\n".join(out) + "\n"
@@ -164,6 +189,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("n", type=int, help="the grid is N x N (N >= 3)")
     parser.add_argument("--slip", type=float, help="slip probability of every move")
     parser.add_argument("--obstacles", default="", help='obstacle cells: "x,y x,y ..."')
+    parser.add_argument("--lamps", type=int, default=0,
+                        help="hidden lamps that switch at random at every step (default 0)")
     parser.add_argument("-o", "--output", help="write here instead of standard output")
     args = parser.parse_args(argv)
     command = f"python models/generators/unknown_grid.py {args.n}"
@@ -171,7 +198,9 @@ def main(argv: list[str] | None = None) -> int:
         command += f" --slip {args.slip:g}"
     if args.obstacles:
         command += f" --obstacles \"{args.obstacles}\""
-    text = generate(args.n, args.slip, cells(args.obstacles), command)
+    if args.lamps:
+        command += f" --lamps {args.lamps}"
+    text = generate(args.n, args.slip, cells(args.obstacles), command, args.lamps)
     if args.output:
         with open(args.output, "w", encoding="utf-8") as f:
             f.write(text)

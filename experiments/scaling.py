@@ -1,0 +1,205 @@
+"""Scaling families beyond the paper: the explicit engine, the symbolic engine and (for the
+reachability family) Storm's almost-sure search, side by side, each size in its own
+subprocess with a time limit; a family stops growing for an engine at its first timeout.
+
+Families (generators in ``models/generators/``):
+
+* ``grid``: the unknown-start N x N grid (``unknown_grid.py``, reach-avoid, YES), N = 8, 12,
+  16, 20, 24, 32, 48, 64; its belief supports are rectangles, about N^4 / 1.5 of them;
+* ``grid-slip``: the same with slipping moves (NO), N = 8, 16, 32, 64;
+* ``lamps``: the 8 x 8 unknown-start grid with K hidden lamps that switch at random (the same
+  supports as ``grid``, each 2^K times larger), K = 0, 2, 4, ..., 20;
+* ``rocksample``: RockSample[n, k] with fuel capacity c (``rocksample.py``, the paper's
+  objective F G !"penalty", coBuchi: the general pipeline), growing k.
+
+Writes ``results/scaling.csv``, ``scaling.md`` (one row per family and size: states,
+supports, product states, verdicts, times, peak memory, BDD nodes, symbolic/explicit ratio)
+and ``scaling.png`` (time against states, log-log).
+
+    python experiments/scaling.py [--timeout 600] [--families grid,lamps] [--repeat 1]
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import subprocess
+import sys
+import tempfile
+import time
+from collections.abc import Iterator, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from plot import time_vs_size
+from runner import Job, run_job
+
+HERE = Path(__file__).resolve().parent
+ROOT = HERE.parent
+GENERATORS = ROOT / "models" / "generators"
+RESULTS = HERE / "results"
+ENGINES = ("explicit", "symbolic")
+COLUMNS = ["family", "size", "engine", "status", "verdict", "states", "supports", "max_support",
+           "product_states", "time_s", "solver_s", "peak_rss_mb", "bdd_peak_nodes", "layout"]
+
+
+@dataclass(frozen=True)
+class Instance:
+    """One size of a family: how to generate it and which property to check."""
+
+    family: str
+    size: str
+    generator: tuple[str, ...]
+    props: str
+    storm_prop: str | None = None
+
+
+def instances(families: Sequence[str]) -> Iterator[Instance]:
+    """The sizes of each family, smallest first."""
+    grid_props = str(ROOT / "models" / "prism" / "unknown_grid.props")
+    reach_avoid = '!"trap" U "goal"'
+    rock_props = str(ROOT / "models" / "prism" / "rocksample.props")
+    table = {
+        "grid": [Instance("grid", f"N={n}", ("unknown_grid.py", str(n)), grid_props,
+                          f"Pmax=? [{reach_avoid}]") for n in (8, 12, 16, 20, 24, 32, 48, 64)],
+        "grid-slip": [Instance("grid-slip", f"N={n}", ("unknown_grid.py", str(n), "--slip",
+                                                       "0.1"), grid_props)
+                      for n in (8, 16, 32, 64)],
+        "lamps": [Instance("lamps", f"K={k}", ("unknown_grid.py", "8", "--lamps", str(k)),
+                           grid_props) for k in range(0, 21, 2)],
+        "rocksample": [Instance("rocksample", f"RS[{n},{k}] c={c}",
+                                ("rocksample.py", str(n), str(k), str(c)), rock_props)
+                       for n, k, c in ((4, 2, 4), (4, 3, 4), (4, 4, 4), (5, 4, 5), (5, 5, 5),
+                                       (6, 6, 6), (7, 7, 7))],
+    }
+    for family in families:
+        yield from table[family]
+
+
+def generate(instance: Instance, folder: Path) -> Path:
+    """Write the instance's PRISM file into ``folder``."""
+    path = folder / f"{instance.family}_{instance.size.replace(' ', '_')}.prism"
+    script, *arguments = instance.generator
+    subprocess.run([sys.executable, str(GENERATORS / script), *arguments, "-o", str(path)],
+                   check=True)
+    return path
+
+
+def record(instance: Instance, engine: str, outcome: Any) -> dict[str, Any]:
+    """One CSV row from a runner outcome."""
+    result = outcome.result or {}
+    row = {"family": instance.family, "size": instance.size, "engine": engine,
+           "status": outcome.status, "verdict": result.get("verdict"),
+           "time_s": outcome.time_s, "solver_s": outcome.solver_s}
+    for key in ("states", "supports", "max_support", "product_states", "bdd_peak_nodes",
+                "layout", "peak_rss_mb"):
+        row[key] = result.get(key)
+    return row
+
+
+def storm_record(instance: Instance, path: Path, timeout: float) -> dict[str, Any]:
+    """Storm's almost-sure policy search on the instance (reachability families only)."""
+    sys.path.insert(0, str(ROOT / "tests"))
+    from test_storm_verdicts import Row, StormRun, storm_answers   # noqa: E402 (needs pytest)
+
+    row = Row(path.name, "", instance.storm_prop, True, True, None, "")
+    start = time.perf_counter()
+    search, _ = storm_answers(StormRun(path, row, True, timeout).result())
+    seconds = time.perf_counter() - start
+    status = "ok" if isinstance(search, bool) else str(search)
+    return {"family": instance.family, "size": instance.size, "engine": "storm",
+            "status": status, "verdict": search if isinstance(search, bool) else None,
+            "time_s": seconds if status == "ok" else None,
+            "solver_s": seconds if status == "ok" else None}
+
+
+def run(args: argparse.Namespace) -> list[dict[str, Any]]:
+    """Every instance with every engine, until each engine's first timeout in a family (in
+    sequence: which sizes run depends on the earlier outcomes)."""
+    rows: list[dict[str, Any]] = []
+    stopped: set[tuple[str, str]] = set()
+    with tempfile.TemporaryDirectory() as folder:
+        for instance in instances(args.families):
+            path = generate(instance, Path(folder))
+            engines = list(args.engines) + (["storm"] if args.storm and instance.storm_prop
+                                            else [])
+            for engine in engines:
+                if (instance.family, engine) in stopped:
+                    continue
+                if engine == "storm":
+                    row = storm_record(instance, path, args.storm_timeout)
+                else:
+                    job = Job(f"{instance.family} {instance.size}", path,
+                              ("--props", instance.props, "--no-check"), engine=engine,
+                              timeout_s=args.timeout, memory_mb=args.memory_mb)
+                    row = record(instance, engine, run_job(job, args.repeat))
+                print(f"{instance.family} {instance.size} {engine}: {row['status']} "
+                      f"{row.get('solver_s')}", file=sys.stderr, flush=True)
+                rows.append(row)
+                if row["status"] != "ok":
+                    stopped.add((instance.family, engine))
+    return rows
+
+
+def write(rows: list[dict[str, Any]], out: Path, args: argparse.Namespace) -> None:
+    """CSV, Markdown (one line per family and size) and the plot."""
+    out.mkdir(parents=True, exist_ok=True)
+    with open(out / "scaling.csv", "w", newline="", encoding="utf-8") as f:
+        writer = csv.DictWriter(f, COLUMNS, extrasaction="ignore")
+        writer.writeheader()
+        writer.writerows(rows)
+    by_key: dict[tuple[str, str], dict[str, dict[str, Any]]] = {}
+    for row in rows:
+        by_key.setdefault((row["family"], row["size"]), {})[row["engine"]] = row
+    lines = ["# Scaling families: explicit vs symbolic" + (" vs Storm" if args.storm else ""),
+             "", f"Time limit {args.timeout:g} s per run, medians of {args.repeat}, solver "
+             "seconds (parsing left out; the symbolic engine's BDD build of a PRISM program "
+             "is in parse), `--no-check`.  Written by `experiments/scaling.py`.", "",
+             "| family | size | states | supports | product states | verdict | explicit s "
+             "| symbolic s | symbolic/explicit | storm s | explicit MB | symbolic MB "
+             "| BDD peak nodes |", "|" + "---|" * 13]
+    for (family, size), engines in by_key.items():
+        e, s, t = (engines.get(name, {}) for name in ("explicit", "symbolic", "storm"))
+        sizes = e if e.get("status") == "ok" else s
+        ratio = (f"{s['solver_s'] / e['solver_s']:.2f}"
+                 if s.get("solver_s") and e.get("solver_s") else "")
+        verdicts = {str(x.get("verdict")) for x in (e, s) if x.get("status") == "ok"}
+        lines.append("| " + " | ".join(str(v) for v in (
+            family, size, sizes.get("states", ""), sizes.get("supports", ""),
+            sizes.get("product_states", ""), "/".join(sorted(verdicts)) or "-",
+            _seconds(e), _seconds(s), ratio, _seconds(t) if t else "",
+            e.get("peak_rss_mb", ""), s.get("peak_rss_mb", ""),
+            s.get("bdd_peak_nodes", ""))) + " |")
+    (out / "scaling.md").write_text("\n".join(lines) + "\n", encoding="utf-8")
+    time_vs_size([dict(r, input=r["family"]) for r in rows if r["engine"] != "storm"],
+                 out / "scaling.png", "time against states", x_key="states")
+
+
+def _seconds(row: dict[str, Any]) -> str:
+    if not row:
+        return ""
+    if row.get("status") != "ok":
+        return str(row.get("status"))
+    return f"{row['solver_s']:.3g}"
+
+
+def main(argv: Sequence[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--timeout", type=float, default=600.0, help="seconds per run")
+    parser.add_argument("--memory-mb", type=int, default=16000, help="memory limit per run")
+    parser.add_argument("--repeat", type=int, default=1, help="runs per job (medians)")
+    parser.add_argument("--families", type=lambda t: t.split(","),
+                        default=["grid", "grid-slip", "lamps", "rocksample"])
+    parser.add_argument("--engines", type=lambda t: t.split(","), default=list(ENGINES))
+    parser.add_argument("--storm", action="store_true",
+                        help="also Storm's search on the reachability families")
+    parser.add_argument("--storm-timeout", type=float, default=120.0,
+                        help="seconds for Storm's search per instance (default 120)")
+    parser.add_argument("--out", type=Path, default=RESULTS)
+    args = parser.parse_args(argv)
+    write(run(args), args.out, args)
+
+
+if __name__ == "__main__":
+    main()
