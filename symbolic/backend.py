@@ -21,6 +21,10 @@ try:
 except ImportError:  # pragma: no cover - the CUDD wheel is missing on this platform
     _cudd = None
 
+INITIAL_CACHE = 2**12
+"""Initial size of CUDD's computed table: its default (2^18 entries) costs 7 ms per manager,
+which dominated the solver on small models (measured by the differential harness)."""
+
 Manager = Any
 """A ``dd.cudd.BDD`` or ``dd.autoref.BDD``."""
 Bdd = Any
@@ -65,7 +69,7 @@ def new_bdd(kind: str | None = None, reordering: bool = True) -> Manager:
     if kind == "cudd":
         if _cudd is None:
             raise RuntimeError("dd.cudd is not installed (dd wheels exist for CPython 3.11-3.13)")
-        bdd = _cudd.BDD()
+        bdd = _cudd.BDD(initial_cache_size=INITIAL_CACHE)  # CUDD grows it when it pays
         bdd.configure(reordering=reordering)
     elif kind == "autoref":
         bdd = _autoref.BDD()

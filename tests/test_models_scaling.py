@@ -222,3 +222,34 @@ def test_rocksample_other_sizes(c: int, tmp_path: Path,
     result = case_studies._check_json(capsys, str(path), "--parity", ROCK_PARITY)
     assert (result["verdict"], result["states"]) == ROCK_OTHER[c]
     assert result["controller_checked"] is (True if ROCK_OTHER[c][0] else None)
+
+
+def _check_json(model: Path, *options: str) -> dict:
+    """``almostsure check MODEL --props unknown_grid.props OPTIONS --json`` in this process."""
+    import contextlib
+    import io
+    import json
+
+    from frontend.cli import main
+    out = io.StringIO()
+    with contextlib.redirect_stdout(out):
+        status = main(["check", str(model), "--props", str(PRISM / "unknown_grid.props"),
+                       "--json", "--quiet", *options])
+    assert status in (0, 1)
+    return json.loads(out.getvalue())
+
+
+@pytest.mark.parametrize("lamps", [0, 1, 3])
+def test_hidden_lamps_multiply_the_supports_not_their_number(tmp_path: Path, lamps: int) -> None:
+    """Each hidden lamp doubles every belief support and the states, and leaves the number of
+    supports and the verdict; both engines agree and the symbolic controller is checked."""
+    model = _generate(tmp_path, "unknown_grid.py", "4", "--lamps", str(lamps))
+    explicit = _check_json(model)
+    symbolic = _check_json(model, "--engine", "symbolic")
+    assert symbolic["layout"] == "sets"
+    for key in ("verdict", "states", "supports", "max_support", "product_states",
+                "controller_nodes"):
+        assert symbolic[key] == explicit[key], key
+    assert (explicit["verdict"], explicit["supports"]) == (True, 109)
+    assert explicit["max_support"] == 14 * 2 ** lamps
+    assert symbolic["controller_checked"] is True

@@ -1,7 +1,8 @@
 """Property-based tests on random small POMDPs (ALGORITHM.md 7.4 and 9.3).
 
 Models: 3 to 6 states, 2 actions, 1 to 3 observation classes plus a unique initial
-observation, successor sets of size 1 to 3, priorities from {1,2}, {1,2,3}, {0..4} or {0,1}.
+observation, successor sets of size 1 to 3, priorities from {1,2}, {1,2,3}, {0..4} or {0,1}
+(the strategy ``pomdps`` of tests/differential.py, which tests/test_symbolic.py uses too).
 """
 
 from __future__ import annotations
@@ -11,6 +12,7 @@ from dataclasses import replace
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from differential import fully_observable, pomdps
 from explicit.bruteforce import find_winning_controller
 from explicit.check import check_controller
 from explicit.cobuchi import normalise
@@ -18,32 +20,8 @@ from explicit.solver import fast_path, solve
 from frontend.ir import ExplicitPomdp
 from mdp_oracle import mdp_parity_wins
 
-PRIORITY_SETS = [(1, 2), (1, 2, 3), (0, 1, 2, 3, 4), (0, 1)]
 SETTINGS = settings(max_examples=150, deadline=None, derandomize=True,
                     suppress_health_check=[HealthCheck.too_slow])
-
-
-@st.composite
-def pomdps(draw, priority_sets=PRIORITY_SETS, classes=(1, 3)) -> ExplicitPomdp:
-    n = draw(st.integers(3, 6))
-    priorities = draw(st.sampled_from(priority_sets))
-    num_classes = draw(st.integers(*classes))
-    observation = [0] + [draw(st.integers(1, num_classes)) for _ in range(n - 1)]
-    successors = tuple(
-        tuple(frozenset(draw(st.sets(st.integers(0, n - 1), min_size=1, max_size=3)))
-              for _ in range(2))
-        for _ in range(n))
-    return ExplicitPomdp(
-        name="random", states=tuple(f"s{i}" for i in range(n)), actions=("a", "b"),
-        observations=tuple(f"z{i}" for i in range(num_classes + 1)),
-        observation=tuple(observation),
-        priority=tuple(draw(st.sampled_from(priorities)) for _ in range(n)),
-        initial=0, successors=successors)
-
-
-def fully_observable(g: ExplicitPomdp) -> ExplicitPomdp:
-    return replace(g, observations=tuple(f"z{s}" for s in range(g.num_states)),
-                   observation=tuple(range(g.num_states)))
 
 
 @SETTINGS

@@ -1,0 +1,206 @@
+"""Long differential runs: random cases through every oracle of tests/differential.py.
+
+    nice -n 19 python experiments/fuzz.py --seed S --budget SECONDS [--cases N] [--jobs J]
+        [--first I] [--storm-every K] [--output NAME]
+
+Runs cases I, I+1, ... of seed S (``differential.random_case``; the same index gives the same
+case everywhere, so a case of the summary is rerun with ``check_case(S, index)``) on J worker
+processes until N cases are done or SECONDS have passed, whichever comes first.  Every K-th
+case (default 10) is a reachability objective and also goes to Storm.  A disagreement is
+shrunk and written to tests/regressions/ by the worker.  A progress line every 10 s: cases
+done, cases/s, disagreements.  Writes ``results/NAME.md`` and ``.json`` (default NAME
+fuzz_summary): cases per oracle, seconds per oracle, disagreements with their reproducers,
+time, seed, machine.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import resource
+import shlex
+import signal
+import sys
+import time
+from collections import Counter
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from dataclasses import asdict, dataclass, field
+from multiprocessing import get_context
+from pathlib import Path
+from typing import Any
+
+HERE = Path(__file__).resolve().parent
+ROOT = HERE.parent
+sys.path[:0] = [str(ROOT), str(ROOT / "tests")]
+
+from differential import check_case, storm_available  # noqa: E402
+
+RESULTS = HERE / "results"
+CASE_SECONDS = 900
+"""A case (oracles and shrinking) still running after this long is abandoned as a timeout."""
+PROGRESS_SECONDS = 10.0
+LONG_BUDGET = 5400
+LONG_RUN = (f"nice -n 19 python experiments/fuzz.py --seed 2 --budget {LONG_BUDGET} "
+            "--cases 100000 --jobs 2")
+"""The 100,000-case run (experiments/README.md)."""
+
+
+class CaseTimeout(Exception):
+    """Raised in a worker by the alarm of :data:`CASE_SECONDS`."""
+
+
+def _alarm(signum: int, frame: Any) -> None:
+    raise CaseTimeout
+
+
+def run_case(seed: int, index: int, storm_every: int) -> dict[str, Any]:
+    """One case in a worker: :func:`differential.check_case` as a dict, or a timeout."""
+    signal.signal(signal.SIGALRM, _alarm)
+    signal.alarm(CASE_SECONDS)
+    try:
+        return asdict(check_case(seed, index, storm_every))
+    except CaseTimeout:
+        return {"origin": f"seed {seed} case {index}", "timeout": True}
+    finally:
+        signal.alarm(0)
+
+
+@dataclass
+class Tally:
+    """Everything the summary reports, accumulated over finished cases."""
+
+    cases: int = 0
+    runs: Counter = field(default_factory=Counter)
+    seconds: Counter = field(default_factory=Counter)
+    disagreements: list[dict[str, Any]] = field(default_factory=list)
+    timeouts: list[str] = field(default_factory=list)
+
+    def add(self, result: dict[str, Any]) -> None:
+        self.cases += 1
+        if result.get("timeout"):
+            self.timeouts.append(result["origin"])
+            return
+        self.runs.update(result["oracles"])
+        self.seconds.update(result["times"])
+        if result["disagreements"]:
+            self.disagreements.append({key: result[key] for key in
+                                       ("origin", "disagreements", "reproducer")})
+
+
+def run(args: argparse.Namespace) -> tuple[Tally, float]:
+    """Run the cases on ``args.jobs`` processes, at most 4 per worker queued at a time;
+    returns the tally and the wall-clock seconds."""
+    tally, start = Tally(), time.perf_counter()
+    last = start
+    pending: set[Future] = set()
+    next_index, stop = args.first, args.first + args.cases if args.cases else None
+    with ProcessPoolExecutor(args.jobs, mp_context=get_context("fork")) as pool:
+        while True:
+            elapsed = time.perf_counter() - start
+            while (len(pending) < 4 * args.jobs and elapsed < args.budget
+                   and (stop is None or next_index < stop)):
+                pending.add(pool.submit(run_case, args.seed, next_index, args.storm_every))
+                next_index += 1
+            if not pending:
+                return tally, time.perf_counter() - start
+            done, pending = wait(pending, timeout=PROGRESS_SECONDS, return_when=FIRST_COMPLETED)
+            for future in done:
+                tally.add(future.result())
+            if time.perf_counter() - last >= PROGRESS_SECONDS:
+                last = time.perf_counter()
+                print(progress(tally, last - start), flush=True)
+
+
+def progress(tally: Tally, elapsed: float) -> str:
+    """One progress line."""
+    return (f"{elapsed:7.0f} s  {tally.cases} cases  {tally.cases / max(elapsed, 1e-9):.1f} "
+            f"cases/s  {len(tally.disagreements)} disagreements  {len(tally.timeouts)} timeouts")
+
+
+def processor_seconds() -> float:
+    """User and system seconds of the finished child processes: the workers, and the Storm
+    processes they started."""
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return usage.ru_utime + usage.ru_stime
+
+
+def summary(args: argparse.Namespace, tally: Tally, elapsed: float, load: float,
+            cpu: float) -> dict:
+    """The JSON summary; ``cpu`` the processor seconds of the workers.  The projected rate on
+    an idle machine is ``cpus`` times the cases per processor second."""
+    per_cpu_s = tally.cases / cpu if cpu else 0.0
+    oracles = {name: {"cases": tally.runs[name], "seconds": round(tally.seconds[name], 2),
+                      "cases_per_s": round(tally.runs[name] / tally.seconds[name], 1)
+                      if tally.seconds[name] else None}
+               for name in sorted(set(tally.runs) | set(tally.seconds))}
+    return {
+        "command": "nice -n 19 python experiments/fuzz.py " + shlex.join(sys.argv[1:]),
+        "seed": args.seed, "first_case": args.first, "cases": tally.cases,
+        "budget_s": args.budget, "elapsed_s": round(elapsed, 1),
+        "cases_per_s": round(tally.cases / elapsed, 2) if elapsed else None,
+        "cpu_s": round(cpu, 1), "cases_per_cpu_s": round(per_cpu_s, 2),
+        "idle_machine_cases_per_s": round(per_cpu_s * (os.cpu_count() or 1), 1),
+        "jobs": args.jobs, "storm_every": args.storm_every, "storm": storm_available(),
+        "machine": {"platform": platform.platform(), "python": platform.python_version(),
+                    "cpus": os.cpu_count(), "load_average_at_start": round(load, 2)},
+        "oracles": oracles, "disagreements": tally.disagreements, "timeouts": tally.timeouts,
+    }
+
+
+def markdown(data: dict) -> str:
+    """The Markdown summary."""
+    machine = data["machine"]
+    lines = [f"# Differential fuzzing: {data['cases']} cases, seed {data['seed']}", "",
+             f"`{data['command']}`: {data['elapsed_s']} s on {data['jobs']} worker(s), "
+             f"{data['cases_per_s']} cases/s; Storm on every {data['storm_every']}th case "
+             f"(stormpy {'installed' if data['storm'] else 'missing'}).  {machine['platform']}, "
+             f"Python {machine['python']}, {machine['cpus']} CPUs, load average "
+             f"{machine['load_average_at_start']} at the start.  Generated by "
+             "experiments/fuzz.py.", "",
+             f"Processor time {data['cpu_s']} s (workers and Storm), "
+             f"{data['cases_per_cpu_s']} cases per processor second: "
+             f"{data['idle_machine_cases_per_s']} cases/s on {machine['cpus']} idle CPUs.", "",
+             f"**Disagreements: {len(data['disagreements'])}**, timeouts: "
+             f"{len(data['timeouts'])}.", ""]
+    for item in data["disagreements"]:
+        lines.append(f"- {item['origin']}: {'; '.join(item['disagreements'])} "
+                     f"(reproducer `{item['reproducer']}`)")
+    lines += [f"- timeout: {origin}" for origin in data["timeouts"]]
+    lines += ["", "Per oracle: cases it ran on, seconds spent in it (summed over the workers), "
+              "and cases per second of its own time.", "",
+              "| oracle | cases | seconds | cases/s |", "|---|---:|---:|---:|"]
+    lines += [f"| {name} | {o['cases']} | {o['seconds']} | {o['cases_per_s']} |"
+              for name, o in data["oracles"].items()]
+    rate = data["idle_machine_cases_per_s"]
+    lines += ["", f"**The 100,000-case run** takes about {100_000 / rate / 60:.0f} minutes at "
+              f"{rate} cases/s (the idle-machine rate above; the budget stops it after "
+              f"{LONG_BUDGET // 60} minutes in any case), and rewrites this file:", "",
+              "```sh", LONG_RUN, "```"]
+    return "\n".join(lines) + "\n"
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seed", type=int, required=True)
+    parser.add_argument("--budget", type=float, required=True, help="seconds")
+    parser.add_argument("--cases", type=int, default=0, help="at most this many (0: no limit)")
+    parser.add_argument("--jobs", type=int, default=1)
+    parser.add_argument("--first", type=int, default=0, help="index of the first case")
+    parser.add_argument("--storm-every", type=int, default=10,
+                        help="every K-th case is a reachability case for Storm (0: no Storm)")
+    parser.add_argument("--output", default="fuzz_summary", help="file stem under results/")
+    args = parser.parse_args()
+    load = os.getloadavg()[0]
+    tally, elapsed = run(args)
+    data = summary(args, tally, elapsed, load, processor_seconds())
+    print(progress(tally, elapsed))
+    RESULTS.mkdir(exist_ok=True)
+    (RESULTS / f"{args.output}.json").write_text(json.dumps(data, indent=1) + "\n",
+                                                 encoding="utf-8")
+    (RESULTS / f"{args.output}.md").write_text(markdown(data), encoding="utf-8")
+
+
+if __name__ == "__main__":
+    main()
