@@ -34,7 +34,7 @@ def _label(gh: BeliefPomdp, key: Key) -> str:
     label = "Y=" + names(list(at.values()))
     size = layout.size_of(key[:n])
     if size > len(at):
-        label = label[:-1] + f", ...}} ({size} states)"
+        label = f"Y=({size} states)"
     if gh.guesses:
         label += " R=" + names([at[k] for k in bits.positions(key[n], layout.positions)])
     return label

@@ -43,7 +43,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
-from itertools import islice, product
+from itertools import product
 
 from . import backend, bits, ops
 from .backend import Bdd
@@ -273,8 +273,10 @@ def hybrid_layout(base: SymbolicPomdp, marks: Mapping[str, Bdd],
                          lambda values: len(supports[values[0]]))
 
 
-LABEL_STATES = 20
-"""The sets layout names at most this many states of a support (in controller labels)."""
+LABEL_STATES = 5
+"""The sets layout names the states of a support in a controller label up to this many, and
+gives their number beyond (decoding the states of every node cost more than solving, on
+supports of thousands of states)."""
 SETS_INDEX_BITS = 32
 """Width of the support index b of the sets layout, declared before the supports are known
 (unused high bits cost nothing: they are 0 in every BDD)."""
@@ -308,7 +310,7 @@ def sets_layout(base: SymbolicPomdp, marks: Mapping[str, Bdd], guesses: bool) ->
 
     def describe(values: tuple[int, ...]) -> tuple[int, dict[int, StateCode]]:
         b = values[0]
-        shown = sorted(islice(enc.rows(supports[b], h), LABEL_STATES))
+        shown = sorted(enc.rows(supports[b], h)) if sizes[b] <= LABEL_STATES else []
         return observation_at[b], dict(enumerate(shown))
 
     sizes = [int(bdd.count(y, nvars=len(enc.vars(h)))) for y in supports]
