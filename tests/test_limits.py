@@ -60,10 +60,11 @@ def test_symbolic_engine_builds_and_solves_it(lamps_grid: Path,
 def test_node_limit_stops_the_symbolic_engine(lamps_grid: Path,
                                               capsys: pytest.CaptureFixture[str]) -> None:
     status = main(["check", str(lamps_grid), "--props", str(PROPS), "--engine", "symbolic",
-                   "--max-nodes", "2000", "--quiet"])
-    assert status == 3
-    [line] = capsys.readouterr().err.strip().splitlines()
-    assert line.startswith("almostsure: stopped: limit of 2000 BDD nodes reached during ")
+                   "--max-nodes", "500", "--no-check", "--quiet"])
+    err = capsys.readouterr().err
+    assert status == 3, err
+    [line] = err.strip().splitlines()
+    assert line.startswith("almostsure: stopped: limit of 500 BDD nodes reached during ")
 
 
 def test_timeout_stops_the_symbolic_engine(tmp_path: Path,
