@@ -17,7 +17,8 @@ sys.path.insert(0, str(ROOT / "experiments"))
 
 import runner  # noqa: E402
 import table1  # noqa: E402
-from test_case_studies import DIRECT, MODELS, OBJECTIVES  # noqa: E402
+from test_case_studies import DIRECT, MODELS, OBJECTIVES, SHUTTLE_PARITY, SHUTTLES  # noqa: E402
+from test_models_scaling import ROCK_PARITY, ROCKSAMPLE  # noqa: E402
 
 PPS = ROOT / "models" / "pps"
 WINS, LOSES = PPS / "learn_then_exploit.txt", PPS / "world_redrawn.txt"
@@ -64,7 +65,8 @@ def test_table1_end_to_end(tmp_path: Path, external_models: Path) -> None:
 def test_rows_without_prism_model_say_so(tmp_path: Path) -> None:
     args = table1.parse_args(["--rows", "Space Shuttle medium", "--inputs", "prism",
                               "--engines", "explicit", "--out", str(tmp_path)])
-    records = table1.run_table(table1.load_rows(args.rows), args)
+    [row] = table1.load_rows(args.rows)
+    records = table1.run_table([dict(row, prism_args="")], args)
     assert [r["status"] for r in records] == [table1.NO_MODEL]
 
 
@@ -76,6 +78,11 @@ def test_prism_arguments_are_those_of_the_case_study_tests() -> None:
         const = ["--const", ",".join(f"{k}={v}" for k, v in constants.items())] if constants \
             else []
         expected[pps] = [f"models/prism/{prism}", *const, "--parity", parity]
+    for prism, pps, *_ in SHUTTLES.values():
+        expected[pps] = [f"models/prism/{prism}", "--parity", SHUTTLE_PARITY]
+    for n, k, c in ROCKSAMPLE:
+        expected[f"RockSample/RS{n}_{k}_{c}.txt"] = [f"models/prism/rocksample{n}_{k}_{c}.prism",
+                                                    "--parity", ROCK_PARITY]
     for model, (props, pps) in MODELS.items():
         for k, objective in enumerate(OBJECTIVES, 1):
             expected[pps(k)] = [f"models/prism/{model}.prism", "--props",
