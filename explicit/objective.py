@@ -31,6 +31,8 @@ from frontend.props import (Atom, BoolConst, Eventually, Formula, Globally, Prop
 
 Value = int | float | bool
 KINDS = ("reach", "reach_avoid", "safety")
+FORMULA_EXPECTED = "a state formula must be Boolean"
+PRIORITY_EXPECTED = "a priority must be an integer expression"
 SINK = "⊥"
 
 
@@ -214,7 +216,7 @@ def states_satisfying(model: ExplicitModel, expr: Expr,
     (``model.variables`` / ``model.valuations``), ``constants`` and labels (``"name"`` holds in
     ``model.labels[name]``; ``"init"``, if the model has no such label, in the initial state).
     Unknown names and type errors are InputErrors at their position in ``file``."""
-    value = _compiled(model, expr, "bool", "a state formula must be Boolean", constants, file)
+    value = _compiled(model, expr, "bool", FORMULA_EXPECTED, constants, file)
     return frozenset(s for s in range(model.num_states) if value(s))
 
 
@@ -222,8 +224,7 @@ def state_priorities(model: ExplicitModel, expr: Expr,
                      constants: Mapping[str, Value] | None = None,
                      file: str = "<--parity>") -> tuple[int, ...]:
     """p(s) = ⟦expr⟧(s) for an integer PRISM expression (``--parity``); p(s) must be >= 0."""
-    value = _compiled(model, expr, "int", "a priority must be an integer expression",
-                      constants, file)
+    value = _compiled(model, expr, "int", PRIORITY_EXPECTED, constants, file)
     priorities = tuple(value(s) for s in range(model.num_states))
     for s, p in enumerate(priorities):
         if p < 0:
@@ -237,6 +238,23 @@ def _compiled(model: ExplicitModel, expr: Expr, kind: str, wrong: str,
     """``expr`` compiled over the states of ``model``; an InputError unless of type ``kind``."""
     compiler = _Compiler(model.variables, model.valuations, _labels(model),
                          constants or {}, file)
+    return _of_kind(compiler, expr, kind, wrong)
+
+
+def check_expression(expr: Expr, kind: str, wrong: str, variables: Sequence[str],
+                     sample: Sequence[int | bool], labels: Sequence[str],
+                     constants: Mapping[str, Value], file: str) -> None:
+    """The InputError that :func:`states_satisfying` (``kind`` "bool") or
+    :func:`state_priorities` ("int") raises for ``expr`` (unknown names and labels, types;
+    ``wrong`` says what was expected), for a model given by its variable names, one state's
+    values (for their types), its label names and its constants: the symbolic engine's
+    check, so that both engines give the same messages."""
+    compiler = _Compiler(variables, [sample], {name: frozenset() for name in ("init", *labels)},
+                         constants, file)
+    _of_kind(compiler, expr, kind, wrong)
+
+
+def _of_kind(compiler: _Compiler, expr: Expr, kind: str, wrong: str) -> Callable[[int], Value]:
     found, value = compiler.compile(expr)
     if found != kind:
         raise compiler.error(f"{wrong}, but {show_expr(expr)} is {found}", expr.pos)

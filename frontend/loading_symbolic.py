@@ -14,10 +14,11 @@ import argparse
 from dataclasses import dataclass, field
 from typing import Any
 
-from explicit.objective import classify
+from explicit.objective import PRIORITY_EXPECTED, classify
 from explicit.prism_build import parse_constants
 from frontend.prism_ast import Binary, Expr, Literal
 from symbolic.automaton import automaton_product, produced_letters
+from symbolic.backend import pick
 from symbolic.compile import SymbolicPomdp
 from symbolic.model import SymbolicModel
 from symbolic.objective import StateSet, apply_objective, with_priorities
@@ -68,7 +69,7 @@ def load_symbolic(args: argparse.Namespace) -> SymbolicLoaded:
                          fix_deadlocks=not args.no_fix_deadlocks,
                          disabled_to_sink=args.disabled_to_sink,
                          reordering=getattr(args, "reorder", False))
-    info = {"observations": len(model.observations)}
+    info = {"choices": _choices(model), "observations": len(model.observations)}
     if args.parity is not None:
         priority = _priorities(model, option_expression(args.parity, "--parity"))
         return SymbolicLoaded(with_priorities(model, priority), model.name,
@@ -88,13 +89,24 @@ def load_symbolic(args: argparse.Namespace) -> SymbolicLoaded:
                           (("objective", f"{prop.text} [{objective.kind}]"),))
 
 
+def _choices(model: SymbolicModel) -> int:
+    """Enabled (state, action) pairs, as the explicit builder's ``choices``."""
+    nvars = len(model.state_vars) + len(model.enc.bits("a"))
+    return int(model.enc.bdd.count(model.enabled() & model.states, nvars=nvars))
+
+
 def _priorities(model: SymbolicModel, expr: Expr) -> dict[int, Any]:
-    """{k: p^-1(k)} for an integer expression p >= 0 (``--parity``)."""
+    """{k: p^-1(k)} for an integer expression p >= 0 (``--parity``), with the explicit
+    engine's errors (``explicit.objective.state_priorities``)."""
     bdd = model.enc.bdd
+    model.check(expr, "int", PRIORITY_EXPECTED)
     negative = model.evaluate(Binary("<", expr, Literal(0, expr.pos), expr.pos))
     if negative != bdd.false:
-        raise InputError("a priority is negative in some reachable state; priorities are "
-                         "natural numbers", "--parity", expr.pos.line, expr.pos.column)
+        state = bdd.cube(pick(negative, model.state_vars)) & model.states
+        raise InputError(f"priority {_value_in(model, expr, state)} of state "
+                         f"{model.name_of(next(model.enc.rows(state, list(model.state))))} is "
+                         "negative; priorities are natural numbers",
+                         "--parity", expr.pos.line, expr.pos.column)
     priority, covered = {}, bdd.false
     for k in range(MAX_PRIORITY + 1):
         states = model.evaluate(Binary("=", expr, Literal(k, expr.pos), expr.pos))
@@ -105,6 +117,19 @@ def _priorities(model: SymbolicModel, expr: Expr) -> dict[int, Any]:
             return priority
     raise InputError(f"a priority is above {MAX_PRIORITY} in some reachable state",
                      "--parity", expr.pos.line, expr.pos.column)
+
+
+def _value_in(model: SymbolicModel, expr: Expr, state: Any) -> int:
+    """The value of the integer expression ``expr`` in the one state ``state`` (< 0)."""
+    low, high = -2**31, -1                     # the value is in [low, high]
+    while low < high:
+        middle = (low + high) // 2
+        below = model.evaluate(Binary("<=", expr, Literal(middle, expr.pos), expr.pos))
+        if state & below != model.enc.bdd.false:
+            high = middle
+        else:
+            low = middle + 1
+    return low
 
 
 def _ltl(model: SymbolicModel, formula: Formula, backend: str,

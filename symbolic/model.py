@@ -33,7 +33,9 @@ class SymbolicModel:
     ``name_of(code)`` names a state given the values of its groups (as ``Encoding.rows``
     decodes them), e.g. ``x=3, y=1``.  ``evaluate(expr)``, where given, is the set of states
     satisfying a Boolean PRISM expression over the model's variables, constants, formulas
-    and labels (InputError, with the expression's position, when it is not one).
+    and labels (InputError, with the expression's position, when it is not one);
+    ``check(expr, kind, wrong)`` raises the explicit engine's InputError unless ``expr`` is a
+    well-formed expression of type ``kind`` ("bool", "int"; ``wrong`` says what was expected).
     """
 
     enc: Encoding
@@ -48,6 +50,7 @@ class SymbolicModel:
     labels: Mapping[str, Bdd]
     name_of: Callable[[StateCode], str]
     evaluate: Callable[[Expr], Bdd] | None = None
+    check: Callable[[Expr, str, str], None] | None = None
 
     @property
     def num_actions(self) -> int:

@@ -90,7 +90,9 @@ def with_priorities(model: SymbolicModel, priority: Mapping[int, Bdd],
     enc.declare([("sink", 1, True)])
     sink = enc.var("sink", 0) & _zero(model)
     sink_next = ops.rename(sink, enc.priming(model.state + ("sink",)))
-    trans = (trans | disabled & sink_next) & ~enc.var("sink", 0) | sink & any_action & sink_next
+    # the model's moves stay off the sink bit: sink' = 0 (T and ``stay`` do not mention it)
+    moves = trans & ~enc.var("sink", 0, primed=True) | disabled & sink_next
+    trans = moves & ~enc.var("sink", 0) | sink & any_action & sink_next
     top = max(priority, default=1)
     sink_priority = top if top % 2 == 1 else top + 1
     priorities = {p: u & ~enc.var("sink", 0) for p, u in priority.items()}

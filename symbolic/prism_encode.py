@@ -40,13 +40,13 @@ from functools import partial
 from itertools import product
 from pathlib import PurePath
 
+from explicit.objective import FORMULA_EXPECTED, check_expression
 from frontend.errors import InputError
 from frontend.limits import LimitReached
-from frontend.prism_ast import Assignment as Update, Command, Expr, LabelRef, Literal, Pos, Program
+from frontend.prism_ast import Assignment as Update, Command, Expr, Pos, Program
 from frontend.prism_semantics import (DEADLOCK, PROBABILITY_TOLERANCE, UNLABELLED, Cmd,
-                                      EvalError, Scope, Semantics, Var, article,
-                                      deadlock_warning, map_expr, observation_text,
-                                      probabilities_ok)
+                                      EvalError, Semantics, Var, deadlock_warning,
+                                      observation_text, probabilities_ok)
 
 from . import bits, ops
 from .backend import Bdd, live_nodes, new_bdd, pick
@@ -383,7 +383,8 @@ class _Encoder:
             observations=observations, observation=observation, labels=labels,
             name_of=partial(_name_of, sem, self.variables),
             evaluate=partial(_evaluate, sem, enc, self.variables, labels, reach, file,
-                             self.evaluator.max_values))
+                             self.evaluator.max_values),
+            check=partial(_check, sem, self.variables, labels, file))
 
     def explore(self, initial: Bdd, relations: Mapping[tuple[int, int], Bdd],
                 checks: list[_Check], enabled: Bdd) -> Bdd:
@@ -497,21 +498,9 @@ def _name_of(sem: Semantics, variables: list[Var], code: StateCode) -> str:
 def _evaluate(sem: Semantics, enc: Encoding, variables: list[Var], labels: Mapping[str, Bdd],
               reach: Bdd, file: str, max_values: int, expr: Expr) -> Bdd:
     """The reachable states satisfying a Boolean property expression over the variables,
-    constants, formulas and labels (``"name"``: any label of the model); errors cite
-    ``file``."""
-    def known(e: Expr) -> Expr | None:
-        if isinstance(e, LabelRef):
-            if e.name not in labels:
-                raise InputError(f'undefined label "{e.name}"', file, e.pos.line, e.pos.column)
-            return Literal(True, e.pos)
-        return None
-    try:
-        code = sem.compile(map_expr(expr, known), Scope())
-    except InputError as err:
-        raise refile(err, file) from None
-    if code.type != "bool":
-        raise InputError(f"a state formula must be Boolean, found {article(code.type)} "
-                         "expression", file, expr.pos.line, expr.pos.column)
+    constants and labels (``"name"``: any label of the model); names, labels and types are
+    checked as the explicit engine checks them (the same messages); errors cite ``file``."""
+    _check(sem, variables, labels, file, expr, "bool", FORMULA_EXPECTED)
     try:
         value = Evaluator(sem, enc.bdd, partial(_leaf, enc), labels.__getitem__,
                           max_values).value(expr)
@@ -521,6 +510,15 @@ def _evaluate(sem: Semantics, enc: Encoding, variables: list[Var], labels: Mappi
         state = _values_of(enc, variables, pick(u, enc.vars(_group(v) for v in variables)))
         raise refile(_evaluation_error(sem, err, state), file)
     return value.holds(enc.bdd) & reach
+
+
+def _check(sem: Semantics, variables: list[Var], labels: Mapping[str, Bdd], file: str,
+           expr: Expr, kind: str, wrong: str) -> None:
+    """``explicit.objective.check_expression`` on this model: the explicit engine's messages
+    for unknown names and labels and for types (``kind``, ``wrong``) in a property."""
+    check_expression(expr, kind, wrong, [v.name for v in variables],
+                     [v.init for v in variables], list(labels),
+                     {name: code.value for name, code in sem.constant_values.items()}, file)
 
 
 def _evaluation_error(sem: Semantics, err: Exception, state: tuple) -> InputError:

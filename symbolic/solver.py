@@ -151,10 +151,16 @@ def solve_pomdp(m: SymbolicPomdp, layout: str = "hybrid", method: str = "auto",
 
 
 def _product_stats(run: _Run, gh: BeliefPomdp) -> None:
+    """Sizes as the explicit engine counts them.  Its G-hat keeps the initial observation
+    iota apart from the memory observation ({q0}, F = {}) that this G-hat starts in (the two
+    have the same moves): where that observation is reached again, it counts one more."""
     supports = gh.layout
+    observations = gh.count(gh.observations, hidden=False)
+    if gh.guesses and ops.successors(gh, gh.observations) & gh.initial != gh.layout.enc.bdd.false:
+        observations += 1
     run.stats.update(supports=supports.num_supports, max_support=supports.max_support,
                      product_states=gh.count(gh.action_states),
-                     product_observations=gh.count(gh.observations, hidden=False))
+                     product_observations=observations)
     run.iterations.update(supports=supports.rounds, product=gh.rounds)
 
 

@@ -142,15 +142,19 @@ def test_disabled_to_sink_keeps_inconsistent_observations() -> None:
     assert encode(text, disabled_to_sink=True).actions == ("[]", "go", "stay")
 
 
-def test_evaluate_uses_constants_formulas_and_labels() -> None:
+def test_evaluate_uses_constants_and_labels() -> None:
+    """Property expressions see variables, constants and labels, and get the explicit
+    engine's messages (its property compiler does not expand the model's formulas)."""
     m = encode(BASE, "N=3")
     expr = parse_program(BASE.replace('label "goal" = x = 3;',
-                                      'label "goal" = x = 3;\nlabel "q" = near & !"goal";'),
+                                      'label "goal" = x = 3;\nlabel "q" = x = N-1 & !"goal";'),
                          "m.prism").labels[-1].expr
     assert names(m, m.evaluate(expr)) == {"x=2, o=false", "x=2, o=true"}
     # no "as info": the error's traceback would hold this frame, and m, in a cycle
-    with pytest.raises(InputError, match="a state formula must be Boolean, found an int"):
+    with pytest.raises(InputError, match=r"a state formula must be Boolean, but \(?x \+ N\)? is int"):
         m.evaluate(parse_program(BASE.replace('x = 3;', 'x + N;'), "m.prism").labels[0].expr)
+    with pytest.raises(InputError, match="unknown name near"):
+        m.evaluate(parse_program(BASE.replace('x = 3;', 'near;'), "m.prism").labels[0].expr)
 
 
 # ---- errors: the explicit builder's messages ------------------------------------------------
