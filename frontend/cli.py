@@ -15,7 +15,6 @@ from __future__ import annotations
 import argparse
 import json
 import random
-import resource
 import sys
 import time
 from pathlib import Path
@@ -34,7 +33,7 @@ from symbolic.supports import LAYOUTS
 from .controller_dot import controller_to_dot
 from .controller_json import read_controller, write_atomically, write_controller
 from .errors import InputError
-from .limits import LimitReached, Limits
+from .limits import LimitReached, Limits, peak_resident_mb
 from .loading import PRISM_SUFFIXES, Loaded, add_model_arguments, load_model
 from .loading_symbolic import SymbolicLoaded, load_symbolic
 from .progress import ProgressDisplay
@@ -258,7 +257,7 @@ def result_object(loaded: Loaded, args: argparse.Namespace, solution: Solution,
         "controller_checked": checked,
         "time_s": round(times["total"], 6),
         "times_s": {phase: round(t, 6) for phase, t in times.items()},
-        "peak_rss_mb": round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, 1),
+        "peak_rss_mb": round(peak_resident_mb(), 1),
     }
     if args.engine == "symbolic":
         result.update({key: stats[key] for key in SYMBOLIC_KEYS})

@@ -47,6 +47,19 @@ def resident_mb() -> float:
         return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
 
 
+def peak_resident_mb() -> float:
+    """Peak resident memory of this process in MB: VmHWM, which starts afresh at exec (the
+    rusage peak also counts the parent's pages copied before the exec of a subprocess)."""
+    try:
+        with open("/proc/self/status", encoding="ascii") as status:
+            for line in status:
+                if line.startswith("VmHWM:"):
+                    return int(line.split()[1]) / 1024
+    except OSError:
+        pass
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+
+
 class Limits:
     """Context manager enforcing the limits (None means no limit)."""
 
