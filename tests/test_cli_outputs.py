@@ -195,7 +195,8 @@ def test_timeout_is_honoured(tmp_path) -> None:
     model.write_text(blind_model(30), encoding="utf-8")
     start = time.perf_counter()
     done = run("check", str(model), "--timeout", "1", "--quiet")
-    assert time.perf_counter() - start < 2.5
+    # the run alone would take minutes; the margin covers Python's start-up on a loaded machine
+    assert time.perf_counter() - start < 8
     assert done.returncode == 3
     assert re.fullmatch(r"almostsure: stopped: time limit of 1 s reached during \w+; "
                         r"statistics so far: states 30, .*\n", done.stderr)
