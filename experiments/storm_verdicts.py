@@ -1,8 +1,9 @@
 """Our verdicts next to Storm's qualitative analysis on the third-party PRISM POMDPs.
 
 Runs every row of tests/test_storm_verdicts.py (``ROWS``: file, constants, reachability or
-reach-avoid property), slow rows included: our explicit engine through the command line in a
-subprocess (``almostsure check ... --json``, with ``--timeout``), then Storm in a forked
+reach-avoid property), slow rows included: our explicit and symbolic engines through the
+command line in a subprocess each (``almostsure check ... --json``, with ``--timeout``; a
+Storm YES with one of our NOs stops the script, naming the row), then Storm in a forked
 process with a wall-clock limit: the exact maximal probability on the fully observable MDP,
 and the iterative policy search ``analyze_for_initial_states`` with the initial belief
 support queried in the winning region it leaves.  Unlike the tests, the search also runs on
@@ -40,16 +41,17 @@ from runner import TIMEOUT as RUN_TIMEOUT, Job, run_check  # noqa: E402
 MODELS = ROOT.parent / "shared" / "external-models"
 RESULTS = HERE / "results"
 COLUMNS = ["file", "constants", "property", "source", "states", "ours", "controller_checked",
-           "ours_s", "storm_states", "storm_search", "storm_region", "storm_search_s",
-           "storm_mdp", "prism_result", "cav21_storm_log_s", "storm_misses", "as_pinned"]
+           "ours_s", "ours_symbolic", "ours_symbolic_s", "storm_states", "storm_search",
+           "storm_region", "storm_search_s", "storm_mdp", "prism_result", "cav21_storm_log_s",
+           "storm_misses", "as_pinned"]
 
 
-def ours(row: Row, timeout: float) -> tuple[dict | None, float, str]:
-    """Our CLI in a subprocess (runner.py, no memory limit): (result object or None, seconds,
-    status)."""
+def ours(row: Row, timeout: float, engine: str | None = None) -> tuple[dict | None, float, str]:
+    """Our CLI in a subprocess (runner.py, no memory limit) with ``engine`` (None: the
+    explicit default): (result object or None, seconds, status)."""
     constants = ("--const", row.constants) if row.constants else ()
     job = Job(row.file, MODELS / row.file, ("--prop", row.prop, *row.options, *constants),
-              timeout_s=timeout, memory_mb=None)
+              engine=engine, timeout_s=timeout, memory_mb=None)
     run = run_check(job)
     status = f"timeout ({timeout:g} s)" if run.status == RUN_TIMEOUT else run.status
     return run.result, run.wall_s, status
@@ -57,9 +59,15 @@ def ours(row: Row, timeout: float) -> tuple[dict | None, float, str]:
 
 def measure(row: Row, args: argparse.Namespace, workdir: Path) -> dict[str, object]:
     result, seconds, status = ours(row, args.timeout)
+    symbolic, symbolic_s, symbolic_status = ours(row, args.timeout, "symbolic")
     storm = StormRun(storm_path(MODELS, row, workdir), row, True, args.storm_timeout).result()
     search, region = storm_answers(storm)
     verdict = result["verdict"] if result else status
+    symbolic_verdict = symbolic["verdict"] if symbolic else symbolic_status
+    for name, answer in (("explicit", verdict), ("symbolic", symbolic_verdict)):
+        if search is True and answer is False:
+            raise SystemExit(f"storm_verdicts.py: Storm's search wins on {row.id} and our "
+                             f"{name} engine says NO: a bug in almostsure")
     pinned = (verdict == row.ours and storm.get("mdp") == row.mdp
               and (search, region) == (row.search, row.region))
     log = CAV21_STORM_LOG.get((row.file, row.constants))
@@ -67,7 +75,8 @@ def measure(row: Row, args: argparse.Namespace, workdir: Path) -> dict[str, obje
         "file": row.file, "constants": row.constants, "property": row.prop,
         "source": row.source, "states": result["states"] if result else "",
         "ours": verdict, "controller_checked": result["controller_checked"] if result else "",
-        "ours_s": f"{seconds:.2f}", "storm_states": storm.get("storm_states", ""),
+        "ours_s": f"{seconds:.2f}", "ours_symbolic": symbolic_verdict,
+        "ours_symbolic_s": f"{symbolic_s:.2f}", "storm_states": storm.get("storm_states", ""),
         "storm_search": search if search != REFUSED else "refused: " + storm.get("error", ""),
         "storm_region": "" if region is None else region,
         "storm_search_s": f"{storm['search_s']:.2f}" if "search_s" in storm else

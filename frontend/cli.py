@@ -189,14 +189,22 @@ def _solve(loaded: Loaded | SymbolicLoaded, args: argparse.Namespace,
     if args.engine == "explicit":
         return solve(loaded.pomdp, method=args.method, progress=display.update,
                      max_states=args.max_states)
+
+    def progress(phase: str, stats: dict[str, Any]) -> None:
+        """The display, and --max-nodes at every phase (the watchdog covers the phases)."""
+        display.update(phase, stats)
+        if args.max_nodes is not None and stats.get("bdd_nodes", 0) > args.max_nodes:
+            raise LimitReached(f"limit of {args.max_nodes} BDD nodes reached "
+                               f"({stats['bdd_nodes']} live)")
+
     if isinstance(loaded, Loaded):
         return symbolic_solver.solve_symbolic(loaded.pomdp, layout=args.layout or "hybrid",
                                               method=args.method, reordering=args.reorder,
-                                              progress=display.update)
+                                              progress=progress)
     m = loaded.pomdp
     fast = symbolic_solver.fast_path(normalised(m)) is not None and args.method != "general"
     return symbolic_solver.solve_pomdp(m, args.layout or ("sets" if fast else "hybrid"),
-                                       args.method, progress=display.update)
+                                       args.method, progress=progress)
 
 
 def _check_witness(loaded: Loaded | SymbolicLoaded, solution: Solution,

@@ -68,7 +68,8 @@ def load_symbolic(args: argparse.Namespace) -> SymbolicLoaded:
     model = encode_prism(read_program(args.file), constants, file=source,
                          fix_deadlocks=not args.no_fix_deadlocks,
                          disabled_to_sink=args.disabled_to_sink,
-                         reordering=getattr(args, "reorder", False))
+                         reordering=getattr(args, "reorder", False),
+                         max_nodes=getattr(args, "max_nodes", None))
     info = {"choices": _choices(model), "observations": len(model.observations)}
     if args.parity is not None:
         priority = _priorities(model, option_expression(args.parity, "--parity"))

@@ -172,8 +172,8 @@ class _Encoder:
     def check_nodes(self, doing: str) -> None:
         """Stop when the manager holds more than ``max_nodes`` nodes."""
         if self.max_nodes is not None and live_nodes(self.bdd) > self.max_nodes:
-            raise NodeLimitReached(f"BDD node limit of {self.max_nodes} reached "
-                                   f"({live_nodes(self.bdd)} nodes) while {doing}")
+            raise NodeLimitReached(f"limit of {self.max_nodes} BDD nodes reached "
+                                   f"({live_nodes(self.bdd)} live) while {doing}")
 
     # ---- errors
 

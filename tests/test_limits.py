@@ -6,6 +6,7 @@ more states than its belief supports need is refused in bounded time by the expl
 from __future__ import annotations
 
 import json
+import re
 import subprocess
 import sys
 import time
@@ -64,7 +65,8 @@ def test_node_limit_stops_the_symbolic_engine(lamps_grid: Path,
     err = capsys.readouterr().err
     assert status == 3, err
     [line] = err.strip().splitlines()
-    assert line.startswith("almostsure: stopped: limit of 500 BDD nodes reached during ")
+    assert re.fullmatch(r"almostsure: stopped: limit of 500 BDD nodes reached .*during \w+; "
+                        r"statistics so far: .*", line)
 
 
 def test_timeout_stops_the_symbolic_engine(tmp_path: Path,

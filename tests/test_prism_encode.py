@@ -200,7 +200,7 @@ def test_too_many_values() -> None:
 def test_node_limit() -> None:
     with pytest.raises(NodeLimitReached) as info:
         encode(BASE, "N=3", max_nodes=5)
-    assert "BDD node limit of 5" in str(info.value)
+    assert "limit of 5 BDD nodes reached" in str(info.value)
 
 
 def dials(k: int) -> str:
