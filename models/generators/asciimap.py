@@ -10,6 +10,8 @@ This is the addressing of the authors' product files (``5x2x0`` is x=5, y=2 in t
 
 from __future__ import annotations
 
+import sys
+
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -89,3 +91,13 @@ def uniform(updates: list[str]) -> str:
         return updates[0]
     n = len(updates)
     return "\n      + ".join(f"1/{n}:{u}" for u in updates)
+
+
+def emit(text: str, output: str | None) -> int:
+    """Write a generated file to ``output``, or to standard output; the exit status 0."""
+    if output:
+        with open(output, "w", encoding="utf-8") as f:
+            f.write(text)
+    else:
+        sys.stdout.write(text)
+    return 0

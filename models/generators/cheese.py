@@ -26,7 +26,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from asciimap import cells_expr, uniform
+from asciimap import cells_expr, emit, uniform
 
 PARITY = '"poison" ? 1 : ("goal" ? 2 : 3)'
 
@@ -132,12 +132,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("-o", "--output", help="write here instead of standard output")
     args = parser.parse_args(argv)
     text = generate(args.size)
-    if args.output:
-        with open(args.output, "w", encoding="utf-8") as f:
-            f.write(text)
-    else:
-        sys.stdout.write(text)
-    return 0
+    return emit(text, args.output)
 
 
 if __name__ == "__main__":

@@ -31,6 +31,8 @@ from __future__ import annotations
 import argparse
 import sys
 
+from asciimap import emit
+
 PARITY = '(start | "trap") ? 1 : ("goal" ? 2 : 3)'
 
 
@@ -122,12 +124,7 @@ def main(argv: list[str] | None = None) -> int:
     source = ("Traps: the paper's figure \"Trap placement\"." if args.n == 4 else
               "Traps: read off the authors' file (the paper shows only the 4x4 placement).")
     text = generate(args.n, cells(args.traps0), cells(args.traps1), args.stuck, source)
-    if args.output:
-        with open(args.output, "w", encoding="utf-8") as f:
-            f.write(text)
-    else:
-        sys.stdout.write(text)
-    return 0
+    return emit(text, args.output)
 
 
 if __name__ == "__main__":

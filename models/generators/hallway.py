@@ -32,7 +32,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from asciimap import DIRECTIONS, REGIONS, Map, cells_expr, read_map, uniform
+from asciimap import DIRECTIONS, Map, REGIONS, cells_expr, emit, read_map, uniform
 from maze import comment, shown_path
 
 ORIENTATIONS = "NESW"  # o = 0, 1, 2, 3; turning right is o+1 (mod 4)
@@ -158,12 +158,7 @@ def main(argv: list[str] | None = None) -> int:
     if not args.start_orientations or set(args.start_orientations) - set(ORIENTATIONS):
         parser.error("--start-orientations: letters from NESW")
     text = generate(args.map, args.name, args.region, args.start_orientations)
-    if args.output:
-        with open(args.output, "w", encoding="utf-8") as f:
-            f.write(text)
-    else:
-        sys.stdout.write(text)
-    return 0
+    return emit(text, args.output)
 
 
 if __name__ == "__main__":

@@ -23,7 +23,7 @@ import argparse
 import sys
 import textwrap
 
-from asciimap import DIRECTIONS, REGIONS, cells_expr, read_map, uniform
+from asciimap import DIRECTIONS, REGIONS, cells_expr, emit, read_map, uniform
 
 ACTIONS = {"north": "N", "east": "E", "south": "S", "west": "W"}
 
@@ -101,12 +101,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("-o", "--output", help="write here instead of standard output")
     args = parser.parse_args(argv)
     text = generate(args.map, args.name)
-    if args.output:
-        with open(args.output, "w", encoding="utf-8") as f:
-            f.write(text)
-    else:
-        sys.stdout.write(text)
-    return 0
+    return emit(text, args.output)
 
 
 if __name__ == "__main__":

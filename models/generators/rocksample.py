@@ -48,7 +48,7 @@ import itertools
 import random
 import sys
 
-from asciimap import DIRECTIONS, uniform
+from asciimap import DIRECTIONS, emit, uniform
 
 PARITY = '(start | "penalty") ? 1 : 2'
 ACTIONS = {"north": "N", "east": "E", "south": "S", "west": "W"}
@@ -177,12 +177,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.seed and not args.rocks:
         command += f" --seed {args.seed}"
     text = generate(args.n, args.k, args.c, rocks, start, max_good, command)
-    if args.output:
-        with open(args.output, "w", encoding="utf-8") as f:
-            f.write(text)
-    else:
-        sys.stdout.write(text)
-    return 0
+    return emit(text, args.output)
 
 
 if __name__ == "__main__":

@@ -48,7 +48,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from asciimap import DIRECTIONS, cells_expr, uniform
+from asciimap import DIRECTIONS, cells_expr, emit, uniform
 
 PROPERTY = 'Pmax=? [ !"trap" U "goal" ]'
 ACTIONS = {"north": "N", "east": "E", "south": "S", "west": "W"}
@@ -201,12 +201,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.lamps:
         command += f" --lamps {args.lamps}"
     text = generate(args.n, args.slip, cells(args.obstacles), command, args.lamps)
-    if args.output:
-        with open(args.output, "w", encoding="utf-8") as f:
-            f.write(text)
-    else:
-        sys.stdout.write(text)
-    return 0
+    return emit(text, args.output)
 
 
 if __name__ == "__main__":
