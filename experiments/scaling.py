@@ -5,7 +5,7 @@ subprocess with a time limit; a family stops growing for an engine at its first 
 Families (generators in ``models/generators/``):
 
 * ``grid``: the unknown-start N x N grid (``unknown_grid.py``, reach-avoid, YES), N = 8, 12,
-  16, 20, 24, 32, 48, 64; its belief supports are rectangles, about N^4 / 1.5 of them;
+  16, 20, 24, 28, 32, 48, 64; its belief supports are rectangles, about N^4 / 1.5 of them;
 * ``grid-slip``: the same with slipping moves (NO), N = 8, 16, 32, 64;
 * ``lamps``: the 8 x 8 unknown-start grid with K hidden lamps that switch at random (the same
   supports as ``grid``, each 2^K times larger), K = 0, 2, 4, ..., 20;
@@ -62,7 +62,7 @@ def instances(families: Sequence[str]) -> Iterator[Instance]:
     rock_props = str(ROOT / "models" / "prism" / "rocksample.props")
     table = {
         "grid": [Instance("grid", f"N={n}", ("unknown_grid.py", str(n)), grid_props,
-                          f"Pmax=? [{reach_avoid}]") for n in (8, 12, 16, 20, 24, 32, 48, 64)],
+                          f"Pmax=? [{reach_avoid}]") for n in (8, 12, 16, 20, 24, 28, 32, 48, 64)],
         "grid-slip": [Instance("grid-slip", f"N={n}", ("unknown_grid.py", str(n), "--slip",
                                                        "0.1"), grid_props)
                       for n in (8, 16, 32, 64)],
