@@ -16,7 +16,9 @@ Writes ``results/scaling.csv``, ``scaling.md`` (one row per family and size: sta
 supports, product states, verdicts, times, peak memory, BDD nodes, symbolic/explicit ratio)
 and ``scaling.png`` (time against states, log-log).
 
-    python experiments/scaling.py [--timeout 600] [--families grid,lamps] [--repeat 1]
+    python experiments/scaling.py [--timeout 600] [--families grid,lamps] [--repeat 1] \
+        [--storm --storm-timeout 600]
+    python experiments/scaling.py --from-csv results/scaling.csv --storm --storm-timeout 600
 """
 
 from __future__ import annotations
@@ -143,7 +145,8 @@ def run(args: argparse.Namespace) -> list[dict[str, Any]]:
 
 
 def write(rows: list[dict[str, Any]], out: Path, args: argparse.Namespace) -> None:
-    """CSV, Markdown (one line per family and size) and the plot."""
+    """CSV, Markdown (the limits, the largest instance each engine solves per family, then one
+    line per family and size) and the plot (every engine, Storm included)."""
     out.mkdir(parents=True, exist_ok=True)
     with open(out / "scaling.csv", "w", newline="", encoding="utf-8") as f:
         writer = csv.DictWriter(f, COLUMNS, extrasaction="ignore")
@@ -152,28 +155,64 @@ def write(rows: list[dict[str, Any]], out: Path, args: argparse.Namespace) -> No
     by_key: dict[tuple[str, str], dict[str, dict[str, Any]]] = {}
     for row in rows:
         by_key.setdefault((row["family"], row["size"]), {})[row["engine"]] = row
+    storm = (f"; Storm's almost-sure policy search (`analyze_for_initial_states`, with its "
+             f"build of the model) {args.storm_timeout:g} s on the reachability family"
+             if args.storm else "")
     lines = ["# Scaling families: explicit vs symbolic" + (" vs Storm" if args.storm else ""),
-             "", f"Time limit {args.timeout:g} s per run, medians of {args.repeat}, solver "
-             "seconds (parsing left out; the symbolic engine's BDD build of a PRISM program "
-             "is in parse), `--no-check`.  Written by `experiments/scaling.py`.", "",
-             "| family | size | states | supports | product states | verdict | explicit s "
-             "| symbolic s | symbolic/explicit | storm s | explicit MB | symbolic MB "
-             "| BDD peak nodes |", "|" + "---|" * 13]
+             "", f"Limits per run: {args.timeout:g} s and {args.memory_mb} MB for our engines"
+             f"{storm}.  Medians of {args.repeat}; solver seconds (parsing left out; the "
+             "symbolic engine's BDD build of a PRISM program is in parse), `--no-check`.  "
+             "A timeout or memory stop ends the family for that engine.  MB: the tool's peak "
+             "RSS (below about 110 MB it is the launching script's size inherited at the "
+             "fork).  Written by `experiments/scaling.py` on this machine, alone.", "",
+             "## Largest instance solved", "",
+             "| family | engine | largest solved | states | solver s | next size |",
+             "|---|---|---|---|---|---|"]
+    lines += largest_solved(rows, by_key)
+    lines += ["", "## Every run", "",
+              "| family | size | states | supports | product states | verdict | explicit s "
+              "| symbolic s | symbolic/explicit | storm s | explicit MB | symbolic MB "
+              "| BDD peak nodes |", "|" + "---|" * 13]
     for (family, size), engines in by_key.items():
         e, s, t = (engines.get(name, {}) for name in ("explicit", "symbolic", "storm"))
-        sizes = e if e.get("status") == "ok" else s
+        sizes = instance_sizes(engines)
         ratio = (f"{s['solver_s'] / e['solver_s']:.2f}"
                  if s.get("solver_s") and e.get("solver_s") else "")
-        verdicts = {str(x.get("verdict")) for x in (e, s) if x.get("status") == "ok"}
-        lines.append("| " + " | ".join(str(v) for v in (
+        verdicts = {str(x.get("verdict")) for x in (e, s, t) if x.get("status") == "ok"}
+        lines.append("| " + " | ".join("" if v is None else str(v) for v in (
             family, size, sizes.get("states", ""), sizes.get("supports", ""),
             sizes.get("product_states", ""), "/".join(sorted(verdicts)) or "-",
             _seconds(e), _seconds(s), ratio, _seconds(t) if t else "",
             e.get("peak_rss_mb", ""), s.get("peak_rss_mb", ""),
             s.get("bdd_peak_nodes", ""))) + " |")
     (out / "scaling.md").write_text("\n".join(lines) + "\n", encoding="utf-8")
-    time_vs_size([dict(r, input=r["family"]) for r in rows if r["engine"] != "storm"],
-                 out / "scaling.png", "time against states", x_key="states")
+    points = [dict(r, input=r["family"], states=instance_sizes(by_key[(r["family"], r["size"])])
+                   .get("states")) for r in rows]
+    time_vs_size(points, out / "scaling.png", "time against states", x_key="states")
+
+
+def instance_sizes(engines: dict[str, dict[str, Any]]) -> dict[str, Any]:
+    """The sizes of one instance: from the explicit run if it finished, else the symbolic."""
+    explicit = engines.get("explicit", {})
+    return explicit if explicit.get("status") == "ok" else engines.get("symbolic", {})
+
+
+def largest_solved(rows: list[dict[str, Any]],
+                   by_key: dict[tuple[str, str], dict[str, dict[str, Any]]]) -> list[str]:
+    """One Markdown line per (family, engine): its last solved size and what stopped it."""
+    lines = []
+    for family in dict.fromkeys(r["family"] for r in rows):
+        for engine in dict.fromkeys(r["engine"] for r in rows if r["family"] == family):
+            runs = [r for r in rows if (r["family"], r["engine"]) == (family, engine)]
+            solved = [r for r in runs if r["status"] == "ok"]
+            stop = next((r for r in runs if r["status"] != "ok"), None)
+            best = solved[-1] if solved else None
+            states = instance_sizes(by_key[(family, best["size"])]).get("states") if best else ""
+            lines.append("| " + " | ".join(str(v) for v in (
+                family, engine, best["size"] if best else "none", states,
+                f"{float(best['solver_s']):.3g}" if best else "",
+                f"{stop['size']}: {stop['status']}" if stop else "all sizes solved")) + " |")
+    return lines
 
 
 def _seconds(row: dict[str, Any]) -> str:
@@ -181,7 +220,7 @@ def _seconds(row: dict[str, Any]) -> str:
         return ""
     if row.get("status") != "ok":
         return str(row.get("status"))
-    return f"{row['solver_s']:.3g}"
+    return f"{float(row['solver_s']):.3g}"
 
 
 def main(argv: Sequence[str] | None = None) -> None:
@@ -197,8 +236,27 @@ def main(argv: Sequence[str] | None = None) -> None:
     parser.add_argument("--storm-timeout", type=float, default=120.0,
                         help="seconds for Storm's search per instance (default 120)")
     parser.add_argument("--out", type=Path, default=RESULTS)
+    parser.add_argument("--from-csv", type=Path, metavar="CSV",
+                        help="run nothing: write the tables and the plot from an earlier run's "
+                             "scaling.csv (give that run's limits, for the header)")
     args = parser.parse_args(argv)
-    write(run(args), args.out, args)
+    write(read_rows(args.from_csv) if args.from_csv else run(args), args.out, args)
+
+
+def read_rows(path: Path) -> list[dict[str, Any]]:
+    """The rows of a scaling.csv, numbers as numbers and empty cells as None."""
+    def value(text: str) -> Any:
+        if text in ("", "None"):
+            return None
+        for kind in (int, float):
+            try:
+                return kind(text)
+            except ValueError:
+                pass
+        return {"True": True, "False": False}.get(text, text)
+    with open(path, encoding="utf-8") as f:
+        return [{k: value(v) if k not in ("family", "size") else v for k, v in r.items()}
+                for r in csv.DictReader(f)]
 
 
 if __name__ == "__main__":
