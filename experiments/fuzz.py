@@ -1,11 +1,12 @@
 """Long differential runs: random cases through every oracle of tests/differential.py.
 
     nice -n 19 python experiments/fuzz.py --seed S --budget SECONDS [--cases N] [--jobs J]
-        [--first I] [--storm-every K] [--output NAME]
+        [--dask ADDRESS] [--first I] [--storm-every K] [--output NAME]
 
 Runs cases I, I+1, ... of seed S (``differential.random_case``; the same index gives the same
-case everywhere, so a case of the summary is rerun with ``check_case(S, index)``) on J worker
-processes until N cases are done or SECONDS have passed, whichever comes first.  Every K-th
+case everywhere, so a case of the summary is rerun with ``check_case(S, index)``) on the
+executors of experiments/runner.py (J forked worker processes, or a Dask cluster) until N
+cases are done or SECONDS have passed, whichever comes first.  Every K-th
 case (default 10) is a reachability objective and also goes to Storm.  A disagreement is
 shrunk and written to tests/regressions/ by the worker.  A progress line every 10 s: cases
 done, cases/s, disagreements.  Writes ``results/NAME.md`` and ``.json`` (default NAME
@@ -16,6 +17,7 @@ time, seed, machine.
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import os
 import platform
@@ -23,19 +25,20 @@ import resource
 import shlex
 import signal
 import sys
+import threading
 import time
 from collections import Counter
-from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from collections.abc import Iterator
 from dataclasses import asdict, dataclass, field
-from multiprocessing import get_context
 from pathlib import Path
 from typing import Any
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
-sys.path[:0] = [str(ROOT), str(ROOT / "tests")]
+sys.path[:0] = [str(ROOT), str(ROOT / "tests"), str(HERE)]
 
-from differential import check_case, storm_available  # noqa: E402
+from differential import storm_available  # noqa: E402
+from runner import make_executor  # noqa: E402
 
 RESULTS = HERE / "results"
 CASE_SECONDS = 900
@@ -55,16 +58,24 @@ def _alarm(signum: int, frame: Any) -> None:
     raise CaseTimeout
 
 
-def run_case(seed: int, index: int, storm_every: int) -> dict[str, Any]:
-    """One case in a worker: :func:`differential.check_case` as a dict, or a timeout."""
-    signal.signal(signal.SIGALRM, _alarm)
-    signal.alarm(CASE_SECONDS)
+def run_case(seed: int, storm_every: int, index: int) -> dict[str, Any]:
+    """One case in a worker: :func:`differential.check_case` as a dict, or a timeout (after
+    :data:`CASE_SECONDS`, where the worker runs the case in its main thread; Dask's worker
+    threads cannot take a signal, so there the case runs unlimited)."""
+    sys.path[:0] = [p for p in (str(ROOT), str(ROOT / "tests")) if p not in sys.path]
+    from differential import check_case  # noqa: PLC0415 - on a Dask worker, after the path
+
+    alarm = threading.current_thread() is threading.main_thread()
+    if alarm:
+        signal.signal(signal.SIGALRM, _alarm)
+        signal.alarm(CASE_SECONDS)
     try:
         return asdict(check_case(seed, index, storm_every))
     except CaseTimeout:
         return {"origin": f"seed {seed} case {index}", "timeout": True}
     finally:
-        signal.alarm(0)
+        if alarm:
+            signal.alarm(0)
 
 
 @dataclass
@@ -90,27 +101,44 @@ class Tally:
 
 
 def run(args: argparse.Namespace) -> tuple[Tally, float]:
-    """Run the cases on ``args.jobs`` processes, at most 4 per worker queued at a time;
-    returns the tally and the wall-clock seconds."""
+    """Run the cases on the executor of ``--jobs`` / ``--dask`` (runner.py; local workers are
+    forked processes), at most 4 per worker in flight; returns the tally and the wall-clock
+    seconds."""
     tally, start = Tally(), time.perf_counter()
     last = start
-    pending: set[Future] = set()
-    next_index, stop = args.first, args.first + args.cases if args.cases else None
-    with ProcessPoolExecutor(args.jobs, mp_context=get_context("fork")) as pool:
-        while True:
-            elapsed = time.perf_counter() - start
-            while (len(pending) < 4 * args.jobs and elapsed < args.budget
-                   and (stop is None or next_index < stop)):
-                pending.add(pool.submit(run_case, args.seed, next_index, args.storm_every))
-                next_index += 1
-            if not pending:
-                return tally, time.perf_counter() - start
-            done, pending = wait(pending, timeout=PROGRESS_SECONDS, return_when=FIRST_COMPLETED)
-            for future in done:
-                tally.add(future.result())
+    executor = make_executor(args.jobs, args.dask, processes=True)
+    window = 4 * max(args.jobs, 1) if not args.dask else 4 * _dask_workers(executor)
+    try:
+        for _, result in executor.imap(functools.partial(run_case, args.seed, args.storm_every),
+                                       case_indices(args, start), window):
+            tally.add(result)
             if time.perf_counter() - last >= PROGRESS_SECONDS:
                 last = time.perf_counter()
                 print(progress(tally, last - start), flush=True)
+    finally:
+        executor.close()
+    return tally, time.perf_counter() - start
+
+
+def case_indices(args: argparse.Namespace, start: float) -> Iterator[int]:
+    """``--first``, ``--first`` + 1, ... until ``--cases`` are taken or ``--budget`` seconds
+    have passed since ``start`` (checked when the executor asks for the next case)."""
+    index = args.first
+    while (not args.cases or index < args.first + args.cases) and \
+            time.perf_counter() - start < args.budget:
+        yield index
+        index += 1
+
+
+def executor_name(args: argparse.Namespace) -> str:
+    """Where the cases ran, for the summary."""
+    if args.dask:
+        return f"Dask cluster {args.dask}"
+    return f"{args.jobs} worker processes" if args.jobs > 1 else "this process"
+
+
+def _dask_workers(executor: Any) -> int:
+    return max(len(executor.client.scheduler_info()["workers"]), 1)
 
 
 def progress(tally: Tally, elapsed: float) -> str:
@@ -120,10 +148,10 @@ def progress(tally: Tally, elapsed: float) -> str:
 
 
 def processor_seconds() -> float:
-    """User and system seconds of the finished child processes: the workers, and the Storm
-    processes they started."""
-    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
-    return usage.ru_utime + usage.ru_stime
+    """User and system seconds of this process and its finished children: the workers, and
+    the Storm processes they started (on Dask: of this machine only)."""
+    return sum(u.ru_utime + u.ru_stime for u in (resource.getrusage(resource.RUSAGE_SELF),
+                                                  resource.getrusage(resource.RUSAGE_CHILDREN)))
 
 
 def summary(args: argparse.Namespace, tally: Tally, elapsed: float, load: float,
@@ -142,7 +170,8 @@ def summary(args: argparse.Namespace, tally: Tally, elapsed: float, load: float,
         "cases_per_s": round(tally.cases / elapsed, 2) if elapsed else None,
         "cpu_s": round(cpu, 1), "cases_per_cpu_s": round(per_cpu_s, 2),
         "idle_machine_cases_per_s": round(per_cpu_s * (os.cpu_count() or 1), 1),
-        "jobs": args.jobs, "storm_every": args.storm_every, "storm": storm_available(),
+        "jobs": args.jobs, "executor": executor_name(args), "storm_every": args.storm_every,
+        "storm": storm_available(),
         "machine": {"platform": platform.platform(), "python": platform.python_version(),
                     "cpus": os.cpu_count(), "load_average_at_start": round(load, 2)},
         "oracles": oracles, "disagreements": tally.disagreements, "timeouts": tally.timeouts,
@@ -153,13 +182,13 @@ def markdown(data: dict) -> str:
     """The Markdown summary."""
     machine = data["machine"]
     lines = [f"# Differential fuzzing: {data['cases']} cases, seed {data['seed']}", "",
-             f"`{data['command']}`: {data['elapsed_s']} s on {data['jobs']} worker(s), "
+             f"`{data['command']}`: {data['elapsed_s']} s ({data['executor']}), "
              f"{data['cases_per_s']} cases/s; Storm on every {data['storm_every']}th case "
              f"(stormpy {'installed' if data['storm'] else 'missing'}).  {machine['platform']}, "
              f"Python {machine['python']}, {machine['cpus']} CPUs, load average "
              f"{machine['load_average_at_start']} at the start.  Generated by "
              "experiments/fuzz.py.", "",
-             f"Processor time {data['cpu_s']} s (workers and Storm), "
+             f"Processor time {data['cpu_s']} s (this process, its workers and Storm), "
              f"{data['cases_per_cpu_s']} cases per processor second: "
              f"{data['idle_machine_cases_per_s']} cases/s on {machine['cpus']} idle CPUs.", "",
              f"**Disagreements: {len(data['disagreements'])}**, timeouts: "
@@ -186,7 +215,10 @@ def main() -> None:
     parser.add_argument("--seed", type=int, required=True)
     parser.add_argument("--budget", type=float, required=True, help="seconds")
     parser.add_argument("--cases", type=int, default=0, help="at most this many (0: no limit)")
-    parser.add_argument("--jobs", type=int, default=1)
+    parser.add_argument("--jobs", type=int, default=1,
+                        help="worker processes on this machine (default 1: in this process)")
+    parser.add_argument("--dask", metavar="ADDRESS",
+                        help="run the cases on this Dask scheduler (tcp://host:8786)")
     parser.add_argument("--first", type=int, default=0, help="index of the first case")
     parser.add_argument("--storm-every", type=int, default=10,
                         help="every K-th case is a reachability case for Storm (0: no Storm)")

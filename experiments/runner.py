@@ -14,6 +14,9 @@ running ``N`` jobs at a time (``--jobs N``; every job is its own subprocess, so 
 workers are threads that wait on them), or a Dask cluster (``--dask ADDRESS``, through
 ``distributed.Client``; every task runs :func:`run_job` on a worker, which starts the same
 subprocess there; workers must see the repository and the model files at the same paths).
+``Executor.imap`` runs any function on a stream of items with a bounded number in flight:
+experiments/fuzz.py runs its random cases through the same executors (a pool of forked
+processes there, since a case is Python work, not a subprocess).
 
     from runner import Job, add_arguments, limits_from_args, make_executor, run_jobs
     jobs = [Job("shuttle", Path("models/prism/shuttle.prism"), ("--parity", "...")), ...]
@@ -30,13 +33,14 @@ import concurrent.futures
 import dataclasses
 import functools
 import json
+import multiprocessing
 import os
 import resource
 import statistics
 import subprocess
 import sys
 import time
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -256,12 +260,16 @@ def run_job(job: Job, repeat: int = 1) -> Outcome:
 
 
 class Executor:
-    """Runs :func:`run_job` on jobs; :meth:`map` yields (index, outcome) as jobs finish."""
+    """Runs a function on many items, sequentially here; :meth:`imap` yields (index, result)
+    as the calls finish.  Subclasses run the calls on workers."""
 
-    def map(self, jobs: Sequence[Job], repeat: int) -> Iterator[tuple[int, Outcome]]:
-        """Sequentially, in order."""
-        for i, job in enumerate(jobs):
-            yield i, run_job(job, repeat)
+    def imap(self, function: Callable[[Any], Any], items: Iterable[Any],
+             window: int | None = None) -> Iterator[tuple[int, Any]]:
+        """``function(item)`` for each item, taken from ``items`` only when a worker can start
+        it (at most ``window`` calls submitted and unfinished; None: no limit), so that
+        ``items`` may be a generator that decides when to stop."""
+        for i, item in enumerate(items):
+            yield i, function(item)
 
     def close(self) -> None:
         """Release the workers (nothing to do here)."""
@@ -270,27 +278,63 @@ class Executor:
         return "sequential"
 
 
-class PoolExecutor(Executor):
-    """``workers`` jobs at a time on this machine (each in its own subprocess)."""
+class _FutureExecutor(Executor):
+    """The windowed :meth:`imap` over futures: subclasses say how to submit and wait."""
 
-    def __init__(self, workers: int) -> None:
+    def imap(self, function: Callable[[Any], Any], items: Iterable[Any],
+             window: int | None = None) -> Iterator[tuple[int, Any]]:
+        source = enumerate(items)
+        index: dict[Any, int] = {}
+        exhausted = False
+        while True:
+            while not exhausted and (window is None or len(index) < window):
+                try:
+                    i, item = next(source)
+                except StopIteration:
+                    exhausted = True
+                    break
+                index[self._submit(function, item)] = i
+            if not index:
+                return
+            for future in self._first_done(list(index)):
+                yield index.pop(future), future.result()
+
+    def _submit(self, function: Callable[[Any], Any], item: Any) -> Any:
+        raise NotImplementedError
+
+    def _first_done(self, futures: list[Any]) -> Iterable[Any]:
+        raise NotImplementedError
+
+
+class PoolExecutor(_FutureExecutor):
+    """``workers`` calls at a time on this machine: threads (``processes=False``, for jobs
+    that are subprocesses anyway) or forked worker processes (for work in Python)."""
+
+    def __init__(self, workers: int, processes: bool = False) -> None:
         self.workers = workers
-        self._pool = concurrent.futures.ThreadPoolExecutor(max_workers=workers)
+        self.processes = processes
+        self._pool = (concurrent.futures.ProcessPoolExecutor(
+            workers, mp_context=multiprocessing.get_context("fork")) if processes
+            else concurrent.futures.ThreadPoolExecutor(max_workers=workers))
 
-    def map(self, jobs: Sequence[Job], repeat: int) -> Iterator[tuple[int, Outcome]]:
-        futures = {self._pool.submit(run_job, job, repeat): i for i, job in enumerate(jobs)}
-        for future in concurrent.futures.as_completed(futures):
-            yield futures[future], future.result()
+    def _submit(self, function: Callable[[Any], Any], item: Any) -> Any:
+        return self._pool.submit(function, item)
+
+    def _first_done(self, futures: list[Any]) -> Iterable[Any]:
+        return concurrent.futures.wait(
+            futures, return_when=concurrent.futures.FIRST_COMPLETED).done
 
     def close(self) -> None:
         self._pool.shutdown()
 
     def __str__(self) -> str:
-        return f"{self.workers} local jobs at a time"
+        return f"{self.workers} local {'processes' if self.processes else 'jobs at a time'}"
 
 
-class DaskExecutor(Executor):
-    """Jobs as tasks of a Dask cluster: ``address`` (``tcp://host:8786``) or a ``Client``."""
+class DaskExecutor(_FutureExecutor):
+    """Calls as tasks of a Dask cluster: ``address`` (``tcp://host:8786``) or a ``Client``.
+    Functions of this module are shipped by value; the workers must see the repository (and
+    ``../shared``) at the same paths for everything the calls import."""
 
     def __init__(self, address: Any) -> None:
         import cloudpickle
@@ -301,13 +345,13 @@ class DaskExecutor(Executor):
         self._own = not isinstance(address, Client)
         self.client = Client(address) if self._own else address
 
-    def map(self, jobs: Sequence[Job], repeat: int) -> Iterator[tuple[int, Outcome]]:
-        from distributed import as_completed
+    def _submit(self, function: Callable[[Any], Any], item: Any) -> Any:
+        return self.client.submit(function, item, pure=False)
 
-        futures = self.client.map(run_job, list(jobs), repeat=repeat, pure=False)
-        index = {future.key: i for i, future in enumerate(futures)}
-        for future in as_completed(futures):
-            yield index[future.key], future.result()
+    def _first_done(self, futures: list[Any]) -> Iterable[Any]:
+        from distributed import wait
+
+        return wait(futures, return_when="FIRST_COMPLETED").done
 
     def close(self) -> None:
         if self._own:
@@ -317,12 +361,12 @@ class DaskExecutor(Executor):
         return f"Dask cluster {self.client.scheduler.address}"
 
 
-def make_executor(jobs: int = 1, dask: Any = None) -> Executor:
-    """Dask if ``dask`` (an address or a Client) is given, else a pool if ``jobs`` > 1, else
-    sequential."""
+def make_executor(jobs: int = 1, dask: Any = None, processes: bool = False) -> Executor:
+    """Dask if ``dask`` (an address or a Client) is given, else a pool of ``jobs`` threads
+    (or processes, ``processes``) if ``jobs`` > 1, else sequential."""
     if dask:
         return DaskExecutor(dask)
-    return PoolExecutor(jobs) if jobs > 1 else Executor()
+    return PoolExecutor(jobs, processes) if jobs > 1 else Executor()
 
 
 # ---- driving many jobs -----------------------------------------------------------------------
@@ -343,7 +387,8 @@ def run_jobs(jobs: Sequence[Job], repeat: int = 1, executor: Executor | None = N
     executor = executor or Executor()
     outcomes: list[Outcome | None] = [None] * len(jobs)
     width = len(str(len(jobs)))
-    for done, (i, outcome) in enumerate(executor.map(jobs, repeat), 1):
+    calls = executor.imap(functools.partial(run_job, repeat=repeat), jobs)
+    for done, (i, outcome) in enumerate(calls, 1):
         outcomes[i] = outcome
         if progress:
             print(f"[{done:{width}}/{len(jobs)}] {jobs[i].label}: {describe(outcome)}",

@@ -1,9 +1,11 @@
-"""The experiment machinery: ``experiments/runner.py`` (jobs, limits, executors) and
-``experiments/table1.py`` end to end on two small rows.  About 20 s in all (the
+"""The experiment machinery: ``experiments/runner.py`` (jobs, limits, executors),
+``experiments/table1.py`` end to end on two small rows, and ``experiments/fuzz.py`` on the
+runner's executors.  About 20 s in all (the
 subprocesses are Python interpreters that import the tool)."""
 
 from __future__ import annotations
 
+import argparse
 import csv
 import shlex
 import subprocess
@@ -15,6 +17,7 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "experiments"))
 
+import fuzz  # noqa: E402
 import runner  # noqa: E402
 import table1  # noqa: E402
 from test_case_studies import DIRECT, MODELS, OBJECTIVES, SHUTTLE_PARITY, SHUTTLES  # noqa: E402
@@ -130,3 +133,28 @@ def test_dask_executor_on_a_local_cluster() -> None:
             executor.close()
     assert [(o.job, o.status, o.verdict) for o in outcomes] == \
         [(jobs[0], "ok", True), (jobs[1], "ok", False)]
+
+
+def _fuzz_arguments(**options: object) -> argparse.Namespace:
+    values = dict(seed=3, budget=120.0, cases=6, jobs=1, dask=None, first=0, storm_every=0)
+    return argparse.Namespace(**dict(values, **options))
+
+
+def test_fuzzing_runs_on_the_runner_executors() -> None:
+    """experiments/fuzz.py's cases in this process, on two forked workers and on a Dask
+    cluster: the same cases, the same oracles, no disagreement."""
+    distributed = pytest.importorskip("distributed")
+    sequential, _ = fuzz.run(_fuzz_arguments())
+    pool, _ = fuzz.run(_fuzz_arguments(jobs=2))
+    with distributed.LocalCluster(n_workers=1, processes=False, threads_per_worker=1,
+                                  dashboard_address=None) as cluster:
+        dask, _ = fuzz.run(_fuzz_arguments(dask=cluster.scheduler_address))
+    for tally in (sequential, pool, dask):
+        assert (tally.cases, tally.disagreements, tally.timeouts) == (6, [], [])
+        assert tally.runs == sequential.runs
+    assert sequential.runs["explicit/auto"] == 6
+
+
+def test_fuzzing_stops_at_its_budget() -> None:
+    tally, elapsed = fuzz.run(_fuzz_arguments(cases=0, budget=1.0))
+    assert tally.cases >= 1 and elapsed < 60
