@@ -40,8 +40,9 @@ from frontend.automata.parity import are_equivalent
 from frontend.errors import InputError
 from frontend.ir import Automaton
 from frontend.ltl.translate import atom_expressions, translate
-from frontend.prism_ast import Binary, Call, Expr, Ite, LabelRef, Module, Program, Unary
+from frontend.prism_ast import Expr, LabelRef, Module, Program
 from frontend.prism_parser import parse_program
+from frontend.prism_semantics import map_expr
 from frontend.props import Formula, read_properties, select_property, show, show_expr
 from frontend.textfile import read_text
 
@@ -59,25 +60,15 @@ def reaches_universal(automaton: Automaton) -> bool:
 
 def substitute_labels(expr: Expr, labels: Mapping[str, Expr], file: str) -> Expr:
     """``expr`` with every ``"label"`` replaced by the model's label expression."""
-    if isinstance(expr, LabelRef):
-        if expr.name not in labels:
-            raise InputError(f'"{expr.name}" is not a label of the model (labels: '
-                             f'{", ".join(sorted(labels)) or "none"})', file, expr.pos.line,
-                             expr.pos.column)
-        return substitute_labels(labels[expr.name], labels, file)
-    if isinstance(expr, Unary):
-        return dataclasses.replace(expr, operand=substitute_labels(expr.operand, labels, file))
-    if isinstance(expr, Binary):
-        return dataclasses.replace(expr, left=substitute_labels(expr.left, labels, file),
-                                   right=substitute_labels(expr.right, labels, file))
-    if isinstance(expr, Ite):
-        return dataclasses.replace(expr, cond=substitute_labels(expr.cond, labels, file),
-                                   then=substitute_labels(expr.then, labels, file),
-                                   else_=substitute_labels(expr.else_, labels, file))
-    if isinstance(expr, Call):
-        return dataclasses.replace(expr, args=tuple(substitute_labels(a, labels, file)
-                                                    for a in expr.args))
-    return expr
+    def sub(e: Expr) -> Expr | None:
+        if not isinstance(e, LabelRef):
+            return None
+        if e.name not in labels:
+            raise InputError(f'"{e.name}" is not a label of the model (labels: '
+                             f'{", ".join(sorted(labels)) or "none"})', file, e.pos.line,
+                             e.pos.column)
+        return substitute_labels(labels[e.name], labels, file)
+    return map_expr(expr, sub)
 
 
 def model_actions(program: Program) -> list[str]:
