@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import argparse
 import sys
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -32,7 +32,9 @@ from .errors import InputError
 from .ir import Automaton, ExplicitModel, ExplicitPomdp
 from .ltl.translate import atom_expressions, atoms, translate
 from .pps import read_pps
+from .prism_ast import Expr
 from .prism_parser import read_program
+from .prism_semantics import model_formulas
 from .props import Atom, Formula, Property, parse_ltl, parse_property, read_properties, \
     select_property, show
 from .spot_backend import spot_translate
@@ -157,26 +159,33 @@ def _load_prism(args: argparse.Namespace) -> Loaded:
     for warning in built.warnings:
         print(f"almostsure: warning: {warning}", file=sys.stderr)
     info = {"choices": built.stats["choices"], "observations": built.stats["observations"]}
-    return _objective(built.model, args, info, built.constants)
+    return _objective(built.model, args, info, built.constants, model_formulas(program))
+
+
+def _no_formulas(expr: Expr) -> Expr:
+    return expr
 
 
 def _objective(model: ExplicitModel, args: argparse.Namespace, info: dict[str, Any],
-               constants: Mapping[str, Any]) -> Loaded:
-    """Apply the objective the options give (--parity, --ltl, --hoa, --prop or --props)."""
+               constants: Mapping[str, Any],
+               expand: Callable[[Expr], Expr] = _no_formulas) -> Loaded:
+    """Apply the objective the options give (--parity, --ltl, --hoa, --prop or --props);
+    ``expand`` replaces the model's formula names in their expressions."""
     if args.parity is not None:
         only_one_objective(args, "parity")
-        expr = option_expression(args.parity, "--parity")
+        expr = expand(option_expression(args.parity, "--parity"))
         priority = state_priorities(model, expr, constants, "--parity")
         return Loaded(with_priorities(model, priority), model, None, dict(info, objective="parity"),
                       (("objective", f"parity {args.parity}"),))
     if args.ltl is not None or args.hoa is not None:
         only_one_objective(args, "ltl" if args.ltl is not None else "hoa")
-        return _automaton_objective(model, args, info, constants)
+        return _automaton_objective(model, args, info, constants, expand)
     prop = selected_property(args)
-    sat = lambda expr: states_satisfying(model, expr, constants, prop.file)  # noqa: E731
+    sat = lambda expr: states_satisfying(model, expand(expr), constants, prop.file)  # noqa: E731
     objective = classify(prop, sat)
     if objective is None:
-        return _ltl_objective(model, prop.path, args.ltl_backend, prop.file, info, constants)
+        return _ltl_objective(model, prop.path, args.ltl_backend, prop.file, info, constants,
+                              expand)
     return _with_objective(model, objective, prop.text, info)
 
 
@@ -198,10 +207,11 @@ def option_expression(text: str, option: str):
 
 
 def _automaton_objective(model: ExplicitModel, args: argparse.Namespace, info: dict[str, Any],
-                         constants: Mapping[str, Any] | None = None) -> Loaded:
+                         constants: Mapping[str, Any] | None = None,
+                         expand: Callable[[Expr], Expr] = _no_formulas) -> Loaded:
     if args.ltl is not None:
         return _ltl_objective(model, parse_ltl(args.ltl, "--ltl"), args.ltl_backend, "--ltl",
-                              info, constants)
+                              info, constants, expand)
     el = read_hoa(args.hoa)
     ap_states = automaton_labels(el.aps, model.labels, args.hoa)
     automaton = minimize(to_parity(el, _letters(model, ap_states, el.aps)))
@@ -209,9 +219,10 @@ def _automaton_objective(model: ExplicitModel, args: argparse.Namespace, info: d
 
 
 def _ltl_objective(model: ExplicitModel, formula: Formula, backend: str, file: str,
-                   info: dict[str, Any], constants: Mapping[str, Any] | None = None) -> Loaded:
+                   info: dict[str, Any], constants: Mapping[str, Any] | None = None,
+                   expand: Callable[[Expr], Expr] = _no_formulas) -> Loaded:
     """Translate ``formula`` over the letters the model produces, then take the product."""
-    ap_states = {name: states_satisfying(model, expr, constants, file)
+    ap_states = {name: states_satisfying(model, expand(expr), constants, file)
                  for name, expr in atom_expressions(formula).items()}
     letters = _letters(model, ap_states, atoms(formula))
     automaton = (spot_translate(formula, letters) if backend == "spot"

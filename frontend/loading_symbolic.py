@@ -11,6 +11,7 @@ product of ``symbolic.automaton``.
 from __future__ import annotations
 
 import argparse
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -33,6 +34,7 @@ from .loading import (automaton_labels, only_one_objective, option_expression,
                       selected_property)
 from .ltl.translate import atom_expressions, atoms, translate
 from .prism_parser import read_program
+from .prism_semantics import model_formulas
 from .props import Formula, parse_ltl, show
 from .spot_backend import spot_translate
 
@@ -65,24 +67,26 @@ def load_symbolic(args: argparse.Namespace) -> SymbolicLoaded:
     constants: dict[str, str] = {}
     for text in args.const:
         constants.update(parse_constants(text))
-    model = encode_prism(read_program(args.file), constants, file=source,
+    program = read_program(args.file)
+    expand = model_formulas(program)
+    model = encode_prism(program, constants, file=source,
                          fix_deadlocks=not args.no_fix_deadlocks,
                          disabled_to_sink=args.disabled_to_sink,
                          reordering=getattr(args, "reorder", False),
                          max_nodes=getattr(args, "max_nodes", None))
     info = {"choices": _choices(model), "observations": len(model.observations)}
     if args.parity is not None:
-        priority = _priorities(model, option_expression(args.parity, "--parity"))
+        priority = _priorities(model, expand(option_expression(args.parity, "--parity")))
         return SymbolicLoaded(with_priorities(model, priority), model.name,
                               dict(info, objective="parity"),
                               (("objective", f"parity {args.parity}"),))
     if args.ltl is not None:
-        return _ltl(model, parse_ltl(args.ltl, "--ltl"), args.ltl_backend, info)
+        return _ltl(model, parse_ltl(args.ltl, "--ltl"), args.ltl_backend, info, expand)
     if args.hoa is not None:
         return _hoa(model, args.hoa, info)
-    objective = classify(prop, lambda expr: StateSet(model.evaluate(expr)))
+    objective = classify(prop, lambda expr: StateSet(model.evaluate(expand(expr))))
     if objective is None:
-        return _ltl(model, prop.path, args.ltl_backend, info)
+        return _ltl(model, prop.path, args.ltl_backend, info, expand)
     false = model.enc.bdd.false
     pomdp = apply_objective(model, objective.kind, StateSet.bdd_of(objective.target, false),
                             StateSet.bdd_of(objective.avoid, false))
@@ -133,10 +137,11 @@ def _value_in(model: SymbolicModel, expr: Expr, state: Any) -> int:
     return low
 
 
-def _ltl(model: SymbolicModel, formula: Formula, backend: str,
-         info: dict[str, Any]) -> SymbolicLoaded:
-    """Translate ``formula`` over the letters the model produces, then take the product."""
-    ap = {name: model.evaluate(expr) for name, expr in atom_expressions(formula).items()}
+def _ltl(model: SymbolicModel, formula: Formula, backend: str, info: dict[str, Any],
+         expand: Callable[[Expr], Expr]) -> SymbolicLoaded:
+    """Translate ``formula`` over the letters the model produces, then take the product;
+    ``expand`` replaces the model's formula names in its atoms."""
+    ap = {name: model.evaluate(expand(expr)) for name, expr in atom_expressions(formula).items()}
     aps = atoms(formula)
     letters = sorted(produced_letters(model, aps, ap), key=sorted)
     automaton = (spot_translate(formula, letters) if backend == "spot"

@@ -969,6 +969,23 @@ def _comparison(op: str, a: Code, b: Code) -> Code:
     return Code(f"{_wrap(a, _P_ADD)} {op} {_wrap(b, _P_ADD)}", "bool", _P_CMP)
 
 
+def model_formulas(program: Program) -> Callable[[Expr], Expr]:
+    """The expansion of the model's ``formula`` names in a property's expressions (PRISM and
+    Storm let properties use them): each name replaced by its expanded definition, whose
+    root takes the position of the name, so that a mistake (an integer formula used as a
+    state formula) is reported where the property uses it.  Definitions are type-checked
+    and free of cycles when the model is built, which comes first."""
+    formulas = {f.name: f.expr for f in program.formulas}
+
+    def expand(expr: Expr) -> Expr:
+        def sub(e: Expr) -> Expr | None:
+            if isinstance(e, Name) and e.name in formulas:
+                return replace(expand(formulas[e.name]), pos=e.pos)
+            return None
+        return map_expr(expr, sub) if formulas else expr
+    return expand
+
+
 def map_expr(e: Expr, sub: Callable[[Expr], Expr | None]) -> Expr:
     """``e`` rebuilt bottom-up, with ``sub(node)`` replacing a node when it returns non-None."""
     replaced = sub(e)

@@ -240,3 +240,13 @@ def test_storm_verdicts_script_lists_a_case_storm_does_not_answer(tmp_path: Path
                              "--prop", REACH_ACCEPT, str(controller)], capture_output=True,
                             text=True, cwd=ROOT, timeout=120)
     assert verify.returncode == 0, verify.stdout + verify.stderr
+
+
+def test_storm_reads_the_model_formulas_in_a_property_as_we_do() -> None:
+    """``F inD`` (the formula the label "inD" is defined by) is ``F "inD"`` for both tools."""
+    path = PRISM / "mazeC.prism"
+    row = Row(str(path), "", "Pmax=? [ F inD ]", True, True, True, "1")
+    found = StormRun(path, row, True, TEST_STORM_SECONDS).result()
+    assert (storm_answers(found), found.get("mdp"), found.get("storm_states")) == \
+        ((True, True), "1", 54)
+    assert (our_result(path, row)["verdict"], our_result(path, row)["states"]) == (True, 57)

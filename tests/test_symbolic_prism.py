@@ -393,3 +393,42 @@ def test_refused_objective(name: str, tmp_path: Path) -> None:
     explicit, symbolic = _both_engines(argv)
     assert explicit == (2, None, f"almostsure: error: {message.replace('{door}', str(door))}\n")
     assert symbolic == explicit
+
+
+# ---- the model's formulas in properties --------------------------------------------------------
+
+MAZE_C = str(PRISM / "mazeC.prism")
+WITH_FORMULAS = {  # PRISM and Storm let a property use the model's formula names
+    "prop": (("--prop", "Pmax=? [ F inD ]"), ("--prop", 'Pmax=? [ F "inD" ]')),
+    "reach-avoid": (("--prop", "Pmax=? [ !inC U inD ]"), ("--prop", 'Pmax=? [ !"inC" U "inD" ]')),
+    "ltl": (("--ltl", "(G F inA) & (G F inC)"), ("--ltl", '(G F "inA") & (G F "inC")')),
+    "parity": (("--parity", "inD ? 2 : (inC ? 1 : 3)"), ("--parity", '"inD" ? 2 : ("inC" ? 1 : 3)')),
+}
+TIMES = ("time_s", "times_s", "peak_rss_mb", "objective")
+
+
+@pytest.mark.parametrize("name", list(WITH_FORMULAS))
+def test_model_formulas_in_properties(name: str) -> None:
+    """A formula name in a property means its definition: the same result as with the
+    labels (or expression) it stands for, with both engines."""
+    with_formulas, with_labels = WITH_FORMULAS[name]
+    for engine in ("explicit", "symbolic"):
+        results = [run_check([MAZE_C, *options, "--engine", engine])
+                   for options in (with_formulas, with_labels)]
+        (status, result, err), (status2, result2, _) = results
+        assert (status, err) == (0, "")
+        assert result["controller_checked"] is True
+        assert {k: v for k, v in result.items() if k not in TIMES} == \
+            {k: v for k, v in result2.items() if k not in TIMES}
+
+
+def test_model_formula_of_the_wrong_type(tmp_path: Path) -> None:
+    """An integer formula used as a state formula is reported where the property uses it."""
+    path = tmp_path / "m.prism"
+    path.write_text("pomdp\nobservables x endobservables\nformula next = x + 1;\n"
+                    "module m\n  x : [0..2] init 0;\n  [a] x<2 -> (x'=next);\n"
+                    "  [a] x=2 -> true;\nendmodule\n", encoding="utf-8")
+    explicit, symbolic = _both_engines([str(path), "--prop", "Pmax=? [ F next ]"])
+    assert explicit == (2, None, "almostsure: error: <--prop>:1:12: a state formula must be "
+                                 "Boolean, but (x + 1) is int\n")
+    assert symbolic == explicit
