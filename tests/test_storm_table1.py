@@ -20,9 +20,9 @@ within a minute on three sequencing products (``TIMEOUT``, measured by
 experiments/storm_verdicts.py; not run here): two where we say yes (Maze A, Maze C: cases
 Storm leaves open, our controllers are checked) and Hallway 2, where we say no.
 
-The product of each co-safety row has exactly the state count of the paper's Table 1
-(|S| of the authors' product files, which read the labels one step late as this product
-does), and our verdict on it equals our verdict on the model with the LTL formula.
+The product of each of the 15 rows has exactly the state count of the paper's Table 1 (|S| of
+the authors' product files, which read the labels one step late as this product does), and
+our verdict on it equals our verdict on the model with the LTL formula.
 """
 
 from __future__ import annotations
@@ -138,11 +138,16 @@ def test_the_table_obeys_the_rules() -> None:
         assert (row.search in (TIMEOUT, REFUSED)) == (row.region is None)
 
 
-@pytest.mark.parametrize("row", [r for r in TABLE1_ROWS if r.via_product], ids=lambda r: r.id)
+@pytest.mark.parametrize("row", TABLE1_ROWS, ids=lambda r: r.id)
 def test_product_has_the_paper_size_and_the_ltl_verdict(row: Table1Row, tmp_path: Path) -> None:
-    path, prop = storm_input(row, tmp_path)
-    product = our_result(path, storm_row(row, path, prop))
-    assert product["states"] == row.states == paper_states()[(row.case, PAPER_ROW[row.objective])]
+    """The product file of every row (liveness too, although Storm reads the model itself
+    there) has the paper's |S| and our verdict."""
+    path = write_product(PRISM / row.model, PRISM / row.props, row.objective,
+                         tmp_path / "product.prism")
+    product = our_result(path, storm_row(row, path, REACH_ACCEPT))
+    assert product["states"] == paper_states()[(row.case, PAPER_ROW[row.objective])]
+    if row.via_product:
+        assert product["states"] == row.states
     assert product["verdict"] is row.ours
     assert product["controller_checked"] is (True if row.ours else None)
     assert _ltl_verdict(row) is row.ours
