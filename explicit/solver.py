@@ -18,9 +18,8 @@ from .cobuchi import (PriorityClass, classify, cobuchi_as_is, normalise, parity_
 from .controller import guess_controller, support_controller, uniform_controller
 from .fixpoints import Region, almost_sure_reach, safe_region
 from .masks import MaskPomdp, mask_of
+from .methods import choose_method
 from .product import BeliefObservationPomdp, guess_product, support_product
-
-METHODS = ("auto", "general", "reach", "buchi")
 
 
 @dataclass(frozen=True)
@@ -43,10 +42,6 @@ class Solution:
     times: dict[str, float] = field(default_factory=dict)
     product: BeliefObservationPomdp | None = None
     region: Region | None = None
-
-
-class NotApplicable(ValueError):
-    """A fast path was requested for an objective it does not cover."""
 
 
 Progress = Callable[[str, dict[str, int]], None]
@@ -101,15 +96,12 @@ def solve(g: ExplicitPomdp, method: str = "auto", extract: bool = True,
     ``max_states`` belief supports or product states stop the run
     (:class:`frontend.limits.StateLimitReached`).
     """
-    if method not in METHODS:
-        raise ValueError(f"unknown method {method!r}; expected one of {', '.join(METHODS)}")
     run = _Run(progress, max_states)
     priorities = normalise(g.priority)
     run.stats.update(states=g.num_states, reduced_states=reduced_size(g.priority))
     kind = classify(priorities)
-    if kind in (PriorityClass.ALL_EVEN, PriorityClass.ALL_ODD):
-        if method in ("reach", "buchi"):
-            raise NotApplicable(f"{method} fast path needs priorities {{0, 1}}; {kind.value}")
+    chosen = choose_method(method, kind, priorities, lambda: fast_path(g, priorities))
+    if chosen == "trivial":
         winning = kind is PriorityClass.ALL_EVEN
         with run.phase("supports"):
             run.stats.update(_supports_stats(to_mask_pomdp(g).reachable_supports(
@@ -117,13 +109,6 @@ def solve(g: ExplicitPomdp, method: str = "auto", extract: bool = True,
         run.stats.update(product_states=0, product_observations=0)
         controller = uniform_controller(g) if winning and extract else None
         return Solution(winning, controller, "trivial", kind.value, run.stats, run.times)
-    applicable = fast_path(g, priorities)
-    if method in ("reach", "buchi") and (applicable is None or
-                                        (method == "reach" and applicable != "reach")):
-        raise NotApplicable(f"{method} fast path does not apply to priorities "
-                            f"{sorted(set(priorities))}" +
-                            ("" if applicable is None else " (the priority-0 set is not closed)"))
-    chosen = applicable if method == "auto" and applicable else method
     if chosen in ("reach", "buchi"):
         return _solve_fast(g, priorities, chosen, extract, run)
     return _solve_general(g, priorities, kind, extract, run)

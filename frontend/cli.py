@@ -24,7 +24,8 @@ from typing import Any
 from explicit.check import check_controller
 from explicit.explain import shield, why_not
 from explicit.simulate import simulate, witnessed
-from explicit.solver import METHODS, NotApplicable, Solution, solve
+from explicit.methods import METHODS, NotApplicable
+from explicit.solver import Solution, solve
 from symbolic import solver as symbolic_solver
 from symbolic.backend import counting_nodes
 from symbolic.cobuchi import normalised
@@ -121,7 +122,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                "translate": _translate}[args.command]
     try:
         return command(args)
-    except (InputError, NotApplicable, symbolic_solver.NotApplicable) as err:
+    except (InputError, NotApplicable) as err:
         print(f"almostsure: error: {err}", file=sys.stderr)
         return EXIT_ERROR
     except LimitReached as err:             # --max-states while verify or simulate load the model

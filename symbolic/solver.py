@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from explicit.cobuchi import PriorityClass, classify, reduced_count
+from explicit.methods import NotApplicable, choose_method
 from frontend.ir import Controller, ExplicitPomdp
 
 from . import backend, ops
@@ -27,8 +28,6 @@ from .controller import extract, uniform_controller
 from .fixpoints import (Winning, almost_sure_buchi, almost_sure_reach, reachable,
                         safe_region)
 from .supports import LAYOUTS, layout as build_layout
-
-METHODS = ("auto", "general", "reach", "buchi")
 
 
 @dataclass(frozen=True)
@@ -45,10 +44,6 @@ class SymbolicSolution:
     reason: str
     stats: dict[str, Any] = field(default_factory=dict)
     times: dict[str, float] = field(default_factory=dict)
-
-
-class NotApplicable(ValueError):
-    """A fast path was requested for an objective it does not cover."""
 
 
 Progress = Callable[[str, dict[str, Any]], None]
@@ -114,8 +109,6 @@ def solve_pomdp(m: SymbolicPomdp, layout: str = "hybrid", method: str = "auto",
     phases already spent (the build), reported with the solver's own; ``progress(phase,
     stats)`` hears of each phase as it starts (with the live BDD nodes).
     """
-    if method not in METHODS:
-        raise ValueError(f"unknown method {method!r}; expected one of {', '.join(METHODS)}")
     if layout not in LAYOUTS:
         raise ValueError(f"unknown layout {layout!r}; expected one of {', '.join(LAYOUTS)}")
     run = _Run(m.enc.bdd, progress, times=dict(times or {}))
@@ -124,9 +117,8 @@ def solve_pomdp(m: SymbolicPomdp, layout: str = "hybrid", method: str = "auto",
                      layout=layout)
     m = normalised(m)
     kind = classify(tuple(m.priority))
-    if kind in (PriorityClass.ALL_EVEN, PriorityClass.ALL_ODD):
-        if method in ("reach", "buchi"):
-            raise NotApplicable(f"{method} fast path needs priorities {{0, 1}}; {kind.value}")
+    chosen = choose_method(method, kind, m.priority, lambda: fast_path(m))
+    if chosen == "trivial":
         with run.phase("supports"):
             supports = build_layout(layout, m, {}, guesses=False)
         run.stats.update(supports=supports.num_supports, max_support=supports.max_support,
@@ -134,13 +126,6 @@ def solve_pomdp(m: SymbolicPomdp, layout: str = "hybrid", method: str = "auto",
         winning = kind is PriorityClass.ALL_EVEN
         controller = uniform_controller(m) if winning and extract_controller else None
         return run.solution(m, winning, controller, "trivial", kind.value)
-    applicable = fast_path(m)
-    if method in ("reach", "buchi") and (applicable is None or
-                                        (method == "reach" and applicable != "reach")):
-        raise NotApplicable(f"{method} fast path does not apply to priorities "
-                            f"{sorted(m.priority)}" +
-                            ("" if applicable is None else " (the priority-0 set is not closed)"))
-    chosen = applicable if method == "auto" and applicable else method
     if chosen in ("reach", "buchi"):
         return _solve_fast(m, layout, chosen, extract_controller, run)
     if layout == "sets":

@@ -9,7 +9,8 @@ from explicit.check import check_controller
 from explicit.cobuchi import (INFINITE_LEVEL, PriorityClass, classify, normalise,
                               parity_to_cobuchi, reduced_size)
 from explicit.masks import bits
-from explicit.solver import NotApplicable, fast_path, solve
+from explicit.methods import NotApplicable
+from explicit.solver import fast_path, solve
 
 
 @pytest.mark.parametrize("name", list(EXAMPLES))

@@ -19,7 +19,7 @@ from explicit import fixpoints as explicit_fixpoints
 from explicit import product as explicit_product
 from explicit.check import check_controller
 from explicit.cobuchi import normalise
-from explicit.solver import NotApplicable as ExplicitNotApplicable
+from explicit.methods import NotApplicable as ExplicitNotApplicable
 from explicit.solver import fast_path as explicit_fast_path
 from explicit.solver import solve
 from frontend.ir import ExplicitPomdp
@@ -30,7 +30,8 @@ from symbolic.cobuchi import CoBuchiPomdp, cobuchi_as_is, normalised, parity_to_
 from symbolic.compile import compile_explicit
 from symbolic.encoding import Encoding
 from symbolic.fixpoints import almost_sure_reach, safe_region
-from symbolic.solver import NotApplicable, solve_symbolic
+from explicit.methods import NotApplicable
+from symbolic.solver import solve_symbolic
 from symbolic.supports import GUESS_LAYOUTS, LAYOUTS, layout, reachable_states
 from test_random import pomdps
 from test_table1 import ROWS, VERDICTS
