@@ -58,3 +58,34 @@ def time_vs_size(records: Iterable[Mapping[str, Any]], path: Path, title: str = 
     figure.savefig(path)
     plt.close(figure)
     return sum(len(points) for points in series.values())
+
+
+def largest_solved(best: Mapping[tuple[str, str], float], path: Path, title: str = "") -> None:
+    """Grouped bars, log scale: for each family (first key) the largest number of states an
+    engine (second key) solved within the limits."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    families = list(dict.fromkeys(family for family, _ in best))
+    engines = sorted({engine for _, engine in best})
+    width = 0.8 / max(len(engines), 1)
+    figure, axes = plt.subplots(figsize=(7, 4), dpi=110)
+    for j, engine in enumerate(engines):
+        xs = [i + (j - (len(engines) - 1) / 2) * width for i, f in enumerate(families)
+              if (f, engine) in best]
+        ys = [best[(f, engine)] for f in families if (f, engine) in best]
+        bars = axes.bar(xs, ys, width, label=engine, color=COLORS[j % len(COLORS)])
+        axes.bar_label(bars, labels=[f"{y:,.0f}" for y in ys], fontsize=7, rotation=90,
+                       padding=2)
+    axes.set_yscale("log")
+    axes.set_xticks(range(len(families)), families)
+    axes.set_ylabel("states of the largest instance solved")
+    axes.set_title(title)
+    axes.grid(True, axis="y", which="major", alpha=0.3)
+    axes.legend()
+    axes.margins(y=0.25)
+    figure.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    figure.savefig(path)
+    plt.close(figure)

@@ -12,9 +12,10 @@ Families (generators in ``models/generators/``):
 * ``rocksample``: RockSample[n, k] with fuel capacity c (``rocksample.py``, the paper's
   objective F G !"penalty", coBuchi: the general pipeline), growing k.
 
-Writes ``results/scaling.csv``, ``scaling.md`` (one row per family and size: states,
-supports, product states, verdicts, times, peak memory, BDD nodes, symbolic/explicit ratio)
-and ``scaling.png`` (time against states, log-log).
+Writes ``results/scaling.csv``, ``scaling.md`` (the largest instance each engine solves per
+family, then one row per family and size: states, supports, product states, verdicts, times,
+peak memory, BDD nodes, symbolic/explicit ratio), ``scaling.png`` (time against states,
+log-log) and ``scaling_largest.png`` (the largest instance solved, per family and engine).
 
     python experiments/scaling.py [--timeout 600] [--families grid,lamps] [--repeat 1] \
         [--storm --storm-timeout 600]
@@ -34,7 +35,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from plot import time_vs_size
+from plot import largest_solved, time_vs_size
 from runner import Job, run_job
 
 HERE = Path(__file__).resolve().parent
@@ -168,7 +169,8 @@ def write(rows: list[dict[str, Any]], out: Path, args: argparse.Namespace) -> No
              "## Largest instance solved", "",
              "| family | engine | largest solved | states | solver s | next size |",
              "|---|---|---|---|---|---|"]
-    lines += largest_solved(rows, by_key)
+    best = largest(rows, by_key)
+    lines += [_largest_line(key, value) for key, value in best.items()]
     lines += ["", "## Every run", "",
               "| family | size | states | supports | product states | verdict | explicit s "
               "| symbolic s | symbolic/explicit | storm s | explicit MB | symbolic MB "
@@ -189,6 +191,8 @@ def write(rows: list[dict[str, Any]], out: Path, args: argparse.Namespace) -> No
     points = [dict(r, input=r["family"], states=instance_sizes(by_key[(r["family"], r["size"])])
                    .get("states")) for r in rows]
     time_vs_size(points, out / "scaling.png", "time against states", x_key="states")
+    largest_solved({key: states for key, (_, states, _) in best.items() if states},
+                   out / "scaling_largest.png", "largest instance solved within the limits")
 
 
 def instance_sizes(engines: dict[str, dict[str, Any]]) -> dict[str, Any]:
@@ -197,22 +201,27 @@ def instance_sizes(engines: dict[str, dict[str, Any]]) -> dict[str, Any]:
     return explicit if explicit.get("status") == "ok" else engines.get("symbolic", {})
 
 
-def largest_solved(rows: list[dict[str, Any]],
-                   by_key: dict[tuple[str, str], dict[str, dict[str, Any]]]) -> list[str]:
-    """One Markdown line per (family, engine): its last solved size and what stopped it."""
-    lines = []
-    for family in dict.fromkeys(r["family"] for r in rows):
-        for engine in dict.fromkeys(r["engine"] for r in rows if r["family"] == family):
-            runs = [r for r in rows if (r["family"], r["engine"]) == (family, engine)]
-            solved = [r for r in runs if r["status"] == "ok"]
-            stop = next((r for r in runs if r["status"] != "ok"), None)
-            best = solved[-1] if solved else None
-            states = instance_sizes(by_key[(family, best["size"])]).get("states") if best else ""
-            lines.append("| " + " | ".join(str(v) for v in (
-                family, engine, best["size"] if best else "none", states,
-                f"{float(best['solver_s']):.3g}" if best else "",
-                f"{stop['size']}: {stop['status']}" if stop else "all sizes solved")) + " |")
-    return lines
+def largest(rows: list[dict[str, Any]], by_key: dict[tuple[str, str], dict[str, dict[str, Any]]]
+            ) -> dict[tuple[str, str], tuple[dict[str, Any] | None, Any, dict[str, Any] | None]]:
+    """(family, engine) -> (its last solved run, that instance's states, the run that stopped
+    the family for it or None)."""
+    found = {}
+    for family, engine in dict.fromkeys((r["family"], r["engine"]) for r in rows):
+        runs = [r for r in rows if (r["family"], r["engine"]) == (family, engine)]
+        solved = [r for r in runs if r["status"] == "ok"]
+        best = solved[-1] if solved else None
+        states = instance_sizes(by_key[(family, best["size"])]).get("states") if best else None
+        found[(family, engine)] = best, states, next((r for r in runs if r["status"] != "ok"),
+                                                      None)
+    return found
+
+
+def _largest_line(key: tuple[str, str], value: tuple[Any, Any, Any]) -> str:
+    best, states, stop = value
+    return "| " + " | ".join(str(v) for v in (
+        *key, best["size"] if best else "none", "" if states is None else states,
+        f"{float(best['solver_s']):.3g}" if best else "",
+        f"{stop['size']}: {stop['status']}" if stop else "all sizes solved")) + " |"
 
 
 def _seconds(row: dict[str, Any]) -> str:
