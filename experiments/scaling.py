@@ -165,7 +165,8 @@ def write(rows: list[dict[str, Any]], out: Path, args: argparse.Namespace) -> No
              "symbolic engine's BDD build of a PRISM program is in parse), `--no-check`.  "
              "A timeout or memory stop ends the family for that engine.  MB: the tool's peak "
              "RSS (below about 110 MB it is the launching script's size inherited at the "
-             "fork).  Written by `experiments/scaling.py` on this machine, alone.", "",
+             f"fork).  Written by `experiments/scaling.py` on this machine, {args.conditions}.",
+             "",
              "## Largest instance solved", "",
              "| family | engine | largest solved | states | solver s | next size |",
              "|---|---|---|---|---|---|"]
@@ -245,6 +246,8 @@ def main(argv: Sequence[str] | None = None) -> None:
     parser.add_argument("--storm-timeout", type=float, default=120.0,
                         help="seconds for Storm's search per instance (default 120)")
     parser.add_argument("--out", type=Path, default=RESULTS)
+    parser.add_argument("--conditions", default="alone",
+                        help="what else ran on the machine, for the header (default: alone)")
     parser.add_argument("--from-csv", type=Path, metavar="CSV",
                         help="run nothing: write the tables and the plot from an earlier run's "
                              "scaling.csv (give that run's limits, for the header)")
