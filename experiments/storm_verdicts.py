@@ -36,6 +36,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import gzip
 import os
 import platform
 import re
@@ -59,6 +60,8 @@ from runner import TIMEOUT as RUN_TIMEOUT, Job, run_check  # noqa: E402
 
 MODELS = ROOT.parent / "shared" / "external-models"
 RESULTS = HERE / "results"
+KEPT_BYTES = 1_000_000
+"""Our controllers for the cases Storm misses are kept up to this size, gzipped."""
 COLUMNS = ["group", "file", "constants", "property", "source", "states", "ours",
            "controller_checked", "ours_s", "ours_symbolic", "ours_symbolic_s", "storm_states",
            "storm_search", "storm_region", "storm_search_s", "storm/ours", "storm_mdp",
@@ -125,11 +128,10 @@ def measure(instance: Instance, args: argparse.Namespace, workdir: Path,
         if search is True and answer is False:
             raise SystemExit(f"storm_verdicts.py: Storm's search wins on {instance.title} "
                              f"{row.prop} and our {name} engine says NO: a bug in almostsure")
-    missed = verdict is True and search is not True
+    missed = miss_kind(verdict, search)
     if missed:
-        misses.mkdir(parents=True, exist_ok=True)
-        name = re.sub(r"[^A-Za-z0-9_.=-]+", "_", f"{instance.title} {row.constants} {row.prop}")
-        controller.replace(misses / f"{name.strip('_')}.json")
+        keep_controller(controller, misses / controller_name(instance.title, row.constants,
+                                                             row.prop))
     pinned = (verdict == row.ours and storm.get("mdp") == row.mdp
               and (search, region) == (row.search, row.region))
     log = CAV21_STORM_LOG.get((row.file, row.constants))
@@ -149,14 +151,39 @@ def measure(instance: Instance, args: argparse.Namespace, workdir: Path,
         "storm_mdp": storm.get("mdp", storm.get("error", "")),
         "prism_result": row.prism[0] if row.prism else "",
         "cav21_storm_log_s": f"yes, {log:g}" if log is not None else "",
-        "storm_misses": ("no answer" if search == TIMEOUT else "yes") if missed else "",
+        "storm_misses": missed,
         "as_pinned": pinned,
     }
 
 
-def summary(rows: list[dict[str, object]], misses: str) -> list[str]:
+def miss_kind(ours: object, search: object) -> str:
+    """Where we say yes and Storm's search does not: "yes" (it says no), "no answer" (its
+    time limit), "refused" (it refuses the model); else ""."""
+    if ours is not True or search is True:
+        return ""
+    text = str(search)
+    return "yes" if text == "False" else "no answer" if text == TIMEOUT else \
+        "refused" if text.startswith(REFUSED) else ""
+
+
+def controller_name(file: str, constants: str, prop: str) -> str:
+    """The file name of our controller for a row."""
+    return re.sub(r"[^A-Za-z0-9_.=-]+", "_", f"{file} {constants} {prop}").strip("_") + ".json.gz"
+
+
+def keep_controller(controller: Path, target: Path) -> None:
+    """Our controller, gzipped, as ``target``, unless that is above :data:`KEPT_BYTES`."""
+    target.parent.mkdir(parents=True, exist_ok=True)
+    data = gzip.compress(controller.read_bytes(), mtime=0)
+    if len(data) <= KEPT_BYTES:
+        target.write_bytes(data)
+
+
+def summary(rows: list[dict[str, object]], misses: Path) -> list[str]:
     """The counts under the title: Storm's answers against ours, and the time ratios."""
     yes = [r for r in rows if r["ours"] is True]
+    not_kept = [f"{r['file']} {r['constants']}".strip() for r in rows if r["storm_misses"] and
+                not (misses / controller_name(r["file"], r["constants"], r["property"])).exists()]
     ratios = [float(r["storm/ours"]) for r in rows if r["storm/ours"]]
     both = [float(r["storm/ours"]) for r in yes if r["storm/ours"] and r["storm_search"] is True]
     lines = [f"- {len(rows)} instances; we say yes on {len(yes)} (every controller checked: "
@@ -168,8 +195,17 @@ def summary(rows: list[dict[str, object]], misses: str) -> list[str]:
              f"- Cases Storm misses (we say yes, its search says no): "
              f"{sum(r['storm_misses'] == 'yes' for r in rows)}; no answer from Storm within "
              f"its limit where we say yes: {sum(r['storm_misses'] == 'no answer' for r in rows)}"
-             f" (our controllers: {misses}/ next to this table).",
-             f"- Storm refuses {sum(str(r['storm_search']).startswith('refused') for r in rows)}."]
+             f"; Storm refuses the model and we say yes: "
+             f"{sum(r['storm_misses'] == 'refused' for r in rows)}.  Our checked controllers "
+             f"for them are in {misses.name}/ next to this table (gzipped JSON: "
+             f"`gunzip -k` it, then `almostsure verify MODEL ... CONTROLLER.json`)"
+             + (f"; not kept, above {KEPT_BYTES // 10**6} MB gzipped: {', '.join(not_kept)}"
+                if not_kept else "") + ".",
+             f"- Storm refuses {sum(str(r['storm_search']).startswith(REFUSED) for r in rows)}.",
+             f"- As pinned in the tests (our verdict, Storm's answers within this run's limit, "
+             f"the MDP value): {sum(r['as_pinned'] is True for r in rows)} of {len(rows)}"
+             + "".join(f"; not {r['file']} {r['constants']} (Storm: {r['storm_search']})"
+                       for r in rows if r["as_pinned"] is not True) + "."]
     if ratios:
         lines.append(f"- storm/ours time (Storm's build and search against our parse, solve "
                      f"and check): median {statistics.median(ratios):.2f} over {len(ratios)} "
@@ -199,10 +235,17 @@ def main() -> None:
     parser.add_argument("--output", default="storm_verdicts",
                         help="file name stem under --out (default storm_verdicts)")
     parser.add_argument("--out", type=Path, default=RESULTS, help="folder (default results/)")
+    parser.add_argument("--from-csv", type=Path, metavar="CSV",
+                        help="run nothing: redo the tables from an earlier run's CSV (give "
+                             "that run's limits and --load, for the header)")
+    parser.add_argument("--load", type=float, help="with --from-csv: that run's load average")
     args = parser.parse_args()
+    misses = args.out / f"{args.output}_misses"
+    if args.from_csv:
+        write_tables(read_rows(args.from_csv), args, misses, args.load or 0.0)
+        return
     rows = []
     load = os.getloadavg()[0]
-    misses = args.out / f"{args.output}_misses"
     shutil.rmtree(misses, ignore_errors=True)
     with tempfile.TemporaryDirectory() as workdir:
         for instance in instances(args.group, Path(workdir)):
@@ -210,6 +253,12 @@ def main() -> None:
             if args.only in instance.title and (row.search == TIMEOUT or not args.timeouts_only):
                 rows.append(measure(instance, args, Path(workdir), misses))
                 print(" | ".join(cell(rows[-1][c]) for c in COLUMNS), flush=True)
+    write_tables(rows, args, misses, load)
+
+
+def write_tables(rows: list[dict[str, object]], args: argparse.Namespace, misses: Path,
+                 load: float) -> None:
+    """``--output``.csv and .md under ``--out``."""
     args.out.mkdir(parents=True, exist_ok=True)
     with open(args.out / f"{args.output}.csv", "w", newline="", encoding="utf-8") as f:
         writer = csv.DictWriter(f, fieldnames=COLUMNS)
@@ -221,11 +270,22 @@ def main() -> None:
              f"{platform.machine()}, {os.cpu_count()} CPUs, load average {load:.1f} at the "
              f"start; Storm's limit {args.storm_timeout:g} s, ours {args.timeout:g} s (symbolic "
              f"{args.symbolic_timeout or args.timeout:g} s); "
-             f"generated by experiments/storm_verdicts.py.", "", *summary(rows, misses.name), "",
+             f"generated by experiments/storm_verdicts.py.", "", *summary(rows, misses), "",
              "| " + " | ".join(COLUMNS) + " |", "|" + "---|" * len(COLUMNS)]
     lines += ["| " + " | ".join(cell(r[c]) for c in COLUMNS) + " |" for r in rows]
     (args.out / f"{args.output}.md").write_text("\n".join(lines) + "\n", encoding="utf-8")
 
+
+def read_rows(path: Path) -> list[dict[str, object]]:
+    """The rows of an earlier run's CSV (True/False as booleans), the derived column
+    ``storm_misses`` recomputed."""
+    def value(text: str) -> object:
+        return {"True": True, "False": False}.get(text, text)
+    with open(path, encoding="utf-8") as f:
+        rows = [{k: value(v) for k, v in r.items()} for r in csv.DictReader(f)]
+    for r in rows:
+        r["storm_misses"] = miss_kind(r["ours"], r["storm_search"])
+    return rows
 
 if __name__ == "__main__":
     main()

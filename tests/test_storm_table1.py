@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import contextlib
 import csv
+import gzip
 import io
 import json
 import subprocess
@@ -236,9 +237,14 @@ def test_storm_verdicts_script_lists_a_case_storm_does_not_answer(tmp_path: Path
         "storm_search": "timeout", "storm_misses": "no answer", "as_pinned": "True"}
     table = (tmp_path / "t.md").read_text(encoding="utf-8")
     assert ("- Cases Storm misses (we say yes, its search says no): 0; no answer from Storm "
-            "within its limit where we say yes: 1 (our controllers: t_misses/ next to this "
-            "table).") in table
-    (controller,) = (tmp_path / "t_misses").iterdir()
+            "within its limit where we say yes: 1; Storm refuses the model and we say yes: 0.  "
+            "Our checked controllers for them are in t_misses/ next to this table (gzipped "
+            "JSON: `gunzip -k` it, then `almostsure verify MODEL ... CONTROLLER.json`).") in table
+    assert "- As pinned in the tests (our verdict, Storm's answers within this run's limit, " \
+           "the MDP value): 1 of 1." in table
+    (packed,) = (tmp_path / "t_misses").iterdir()
+    controller = tmp_path / "controller.json"
+    controller.write_bytes(gzip.decompress(packed.read_bytes()))
     product = write_product(PRISM / "mazeC.prism", PRISM / "maze.props", "sequencing",
                             tmp_path / "product.prism")
     verify = subprocess.run([sys.executable, "-m", "frontend.cli", "verify", str(product),
