@@ -87,6 +87,7 @@ class Tally:
     seconds: Counter = field(default_factory=Counter)
     disagreements: list[dict[str, Any]] = field(default_factory=list)
     timeouts: list[str] = field(default_factory=list)
+    executor: str = ""  # where the cases ran (runner.Executor)
 
     def add(self, result: dict[str, Any]) -> None:
         self.cases += 1
@@ -107,6 +108,7 @@ def run(args: argparse.Namespace) -> tuple[Tally, float]:
     tally, start = Tally(), time.perf_counter()
     last = start
     executor = make_executor(args.jobs, args.dask, processes=True)
+    tally.executor = str(executor)
     window = 4 * max(args.jobs, 1) if not args.dask else 4 * _dask_workers(executor)
     try:
         for _, result in executor.imap(functools.partial(run_case, args.seed, args.storm_every),
@@ -128,13 +130,6 @@ def case_indices(args: argparse.Namespace, start: float) -> Iterator[int]:
             time.perf_counter() - start < args.budget:
         yield index
         index += 1
-
-
-def executor_name(args: argparse.Namespace) -> str:
-    """Where the cases ran, for the summary."""
-    if args.dask:
-        return f"Dask cluster {args.dask}"
-    return f"{args.jobs} worker processes" if args.jobs > 1 else "this process"
 
 
 def _dask_workers(executor: Any) -> int:
@@ -170,7 +165,7 @@ def summary(args: argparse.Namespace, tally: Tally, elapsed: float, load: float,
         "cases_per_s": round(tally.cases / elapsed, 2) if elapsed else None,
         "cpu_s": round(cpu, 1), "cases_per_cpu_s": round(per_cpu_s, 2),
         "idle_machine_cases_per_s": round(per_cpu_s * (os.cpu_count() or 1), 1),
-        "jobs": args.jobs, "executor": executor_name(args), "storm_every": args.storm_every,
+        "jobs": args.jobs, "executor": tally.executor, "storm_every": args.storm_every,
         "storm": storm_available(),
         "machine": {"platform": platform.platform(), "python": platform.python_version(),
                     "cpus": os.cpu_count(), "load_average_at_start": round(load, 2)},

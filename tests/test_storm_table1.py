@@ -27,11 +27,8 @@ our verdict on it equals our verdict on the model with the LTL formula.
 
 from __future__ import annotations
 
-import contextlib
 import csv
 import gzip
-import io
-import json
 import subprocess
 import sys
 from pathlib import Path
@@ -39,9 +36,9 @@ from typing import NamedTuple
 
 import pytest
 
-from frontend.cli import main as cli_main
 from frontend.errors import InputError
 from frontend.props import parse_ltl
+from test_symbolic_prism import run_check
 from test_storm_verdicts import (REFUSED, TEST_STORM_SECONDS, TIMEOUT, Row, StormRun,
                                  our_result, storm_answers)
 
@@ -156,12 +153,10 @@ def test_product_has_the_paper_size_and_the_ltl_verdict(row: Table1Row, tmp_path
 
 def _ltl_verdict(row: Table1Row) -> bool:
     """Our verdict on the model with the row's LTL property (from the .props file)."""
-    out = io.StringIO()
-    with contextlib.redirect_stdout(out):
-        status = cli_main(["check", str(PRISM / row.model), "--props", str(PRISM / row.props),
-                           "--property", row.objective, "--json", "--quiet"])
-    assert status in (0, 1)
-    return json.loads(out.getvalue())["verdict"]
+    status, result, err = run_check([str(PRISM / row.model), "--props", str(PRISM / row.props),
+                                     "--property", row.objective])
+    assert status in (0, 1), err
+    return result["verdict"]
 
 
 @pytest.mark.parametrize("row", [r for r in TABLE1_ROWS if r.search != TIMEOUT],
