@@ -28,11 +28,15 @@ from explicit.methods import METHODS, NotApplicable
 from explicit.solver import Solution, solve
 from symbolic import solver as symbolic_solver
 from symbolic.backend import counting_nodes
+from symbolic.certificate import check_certificate
+from symbolic.certificate_data import FORMAT as CERTIFICATE_FORMAT, DataError, from_plain, to_plain
 from symbolic.cobuchi import normalised
-from symbolic.supports import LAYOUTS
+from symbolic.compile import compile_explicit
+from symbolic.solver import LAYOUTS
 
 from .controller_dot import controller_to_dot
-from .controller_json import read_controller, write_atomically, write_controller
+from .controller_json import (read_controller, read_json_object, write_atomically,
+                              write_controller)
 from .errors import InputError
 from .limits import LimitReached, Limits, peak_resident_mb
 from .loading import PRISM_SUFFIXES, Loaded, add_model_arguments, load_model
@@ -67,7 +71,9 @@ def _parser() -> argparse.ArgumentParser:
                        help="symbolic engine: how belief supports are kept (hybrid, the "
                             "default: numbered supports, guesses as bits; full: one bit per "
                             "position of an observation class; sets: each support a BDD over "
-                            "the model's states, for reachability and Buchi objectives)")
+                            "the model's states, for reachability and Buchi objectives; "
+                            "antichain: supports never listed, maximal winning supports only, "
+                            "for reachability and Buchi objectives)")
     check.add_argument("--reorder", action="store_true",
                        help="symbolic engine: let CUDD reorder variables dynamically")
     check.add_argument("--max-nodes", type=int, metavar="N",
@@ -75,6 +81,10 @@ def _parser() -> argparse.ArgumentParser:
     check.add_argument("--controller", metavar="OUT.json",
                        help="write the witness controller (JSON) when the answer is YES")
     check.add_argument("--dot", metavar="OUT.dot", help="write the controller as Graphviz DOT")
+    check.add_argument("--certificate", metavar="OUT.json",
+                       help="antichain layout: write the certificate (winning supports, "
+                            "allowed actions, ranked blocks) when the answer is YES; "
+                            "`almostsure verify MODEL OUT.json` checks it")
     check.add_argument("--shield", metavar="OUT.json",
                        help="write the winning region as a shield: the actions that keep the "
                             "almost-sure guarantee at every winning belief")
@@ -217,12 +227,28 @@ def _check_witness(loaded: Loaded | SymbolicLoaded, solution: Solution,
         return None, "not checked (--no-check)", 0.0
     display.update("check", solution.stats)
     t0 = time.perf_counter()
+    certificate = getattr(solution, "certificate", None)
+    messages = []
+    if certificate is not None:
+        verdict = check_certificate(solution.model, certificate)
+        if not verdict.ok:
+            print("almostsure: internal error: the certificate checker rejected the "
+                  f"certificate: {verdict.message}", file=sys.stderr)
+            return False, verdict.message, time.perf_counter() - t0
+        messages.append(verdict.message)
+        if solution.controller is None or solution.stats["states"] > CHECK_LISTED_STATES:
+            return True, messages[0], time.perf_counter() - t0
     g = loaded.pomdp if isinstance(loaded, Loaded) else load_model(args).pomdp
     result = check_controller(g, solution.controller)
     if not result.ok:
         print("almostsure: internal error: the independent checker rejected the "
               "controller:\n" + result.explain(), file=sys.stderr)
-    return result.ok, result.message, time.perf_counter() - t0
+    return result.ok, "; ".join([*messages, result.message]), time.perf_counter() - t0
+
+
+CHECK_LISTED_STATES = 100_000
+"""With a certificate, the listed controller is also given to the product-chain checker
+(which builds the model state by state) up to this many model states."""
 
 
 def _write_outputs(args: argparse.Namespace, loaded: Loaded, solution: Solution) -> None:
@@ -232,6 +258,10 @@ def _write_outputs(args: argparse.Namespace, loaded: Loaded, solution: Solution)
             write_controller(args.controller, solution.controller, name)
         if args.dot:
             write_atomically(args.dot, controller_to_dot(solution.controller, name))
+    certificate = getattr(solution, "certificate", None)
+    if args.certificate and certificate is not None:
+        data = to_plain(solution.model, certificate, name)
+        write_atomically(args.certificate, json.dumps(data, indent=1) + "\n")
     if args.shield and getattr(solution, "product", None) is not None:
         text = json.dumps(shield(loaded.pomdp, solution.product, solution.region), indent=1)
         write_atomically(args.shield, text + "\n")
@@ -270,6 +300,8 @@ def result_object(loaded: Loaded, args: argparse.Namespace, solution: Solution,
     }
     if args.engine == "symbolic":
         result.update({key: stats[key] for key in SYMBOLIC_KEYS})
+        if "antichain" in stats:
+            result["antichain"] = stats["antichain"]
     result.update(loaded.info)
     return result
 
@@ -282,6 +314,11 @@ def _report(loaded: Loaded, file: str, solution: Solution, check_message: str,
     sizes = (f"{stats['states']} states, {stats['reduced_states']} after the reduction, "
              f"{stats['supports']} belief supports (largest {stats['max_support']}), "
              f"{stats['product_states']} product states")
+    if "antichain" in stats:
+        work = stats["antichain"]
+        sizes = (f"{stats['states']} states; supports not listed: {work['antichain_elements']} "
+                 f"maximal winning supports, {work['blocks']} blocks, "
+                 f"{work['outer_rounds']} outer rounds")
     lines = [f"model:      {loaded.name or file} ({file})"]
     lines += [f"{key + ':':11} {value}" for key, value in loaded.describe]
     lines += [f"verdict:    {verdict}",
@@ -295,6 +332,11 @@ def _report(loaded: Loaded, file: str, solution: Solution, check_message: str,
         written = [f"written to {path}" for path in (args.controller, args.dot) if path]
         lines.append(f"controller: {solution.controller.num_nodes} nodes"
                      f"{', ' + ', '.join(written) if written else ''}; {check_message}")
+    elif getattr(solution, "certificate", None) is not None:
+        lines.append(f"controller: belief-support memory (more than {symbolic_solver.LISTED_LIMIT} supports "
+                     f"reachable, not listed); {check_message}")
+    if getattr(solution, "certificate", None) is not None and args.certificate:
+        lines.append(f"certificate: written to {args.certificate}")
     elif getattr(solution, "product", None) is not None:
         lines += [f"why not:    {line}" for line in
                   why_not(loaded.pomdp, solution.product, solution.region)]
@@ -303,10 +345,34 @@ def _report(loaded: Loaded, file: str, solution: Solution, check_message: str,
 
 
 def _verify(args: argparse.Namespace) -> int:
+    data = read_json_object(args.controller_file)
+    if isinstance(data, dict) and data.get("format") == CERTIFICATE_FORMAT:
+        return _verify_certificate(args, data)
     loaded = load_model(args)
     controller = read_controller(args.controller_file, loaded.pomdp)
     result = check_controller(loaded.pomdp, controller)
     print(result.explain())
+    return EXIT_WINNING if result.ok else EXIT_NOT_WINNING
+
+
+def _verify_certificate(args: argparse.Namespace, data: dict[str, Any]) -> int:
+    """Check a certificate file against the model (on BDDs, as the antichain layout
+    solved it: a PRISM program encoded directly, any other input compiled)."""
+    if Path(args.file).suffix.lower() in PRISM_SUFFIXES:
+        m = load_symbolic(args).pomdp
+    else:
+        m = compile_explicit(load_model(args).pomdp)
+    m = normalised(m)
+    if symbolic_solver.fast_path(m) is None:
+        raise InputError("the model's objective is not a reachability or Buchi objective, "
+                         "which a certificate is for", args.file)
+    try:
+        certificate = from_plain(m, data)
+    except DataError as err:
+        raise InputError(f"not a certificate of this model: {err}",
+                         args.controller_file) from None
+    result = check_certificate(m, certificate)
+    print(f"{'ACCEPTED' if result.ok else 'REJECTED'}: {result.message}")
     return EXIT_WINNING if result.ok else EXIT_NOT_WINNING
 
 

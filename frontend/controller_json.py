@@ -54,15 +54,13 @@ def write_controller(path: str | os.PathLike, controller: Controller, model: str
     write_atomically(path, json.dumps(controller_to_json(controller, model), indent=1) + "\n")
 
 
-def read_controller(path: str | os.PathLike, model: ExplicitPomdp | None = None) -> Controller:
-    """Read and validate a controller file; every mistake is an :class:`InputError`.
-
-    With ``model``, the controller must also use only the model's actions and observations.
-    """
+def read_json_object(path: str | os.PathLike) -> Any:
+    """The JSON value in a controller or certificate file; every mistake is an
+    :class:`InputError`."""
     file = str(path)
     text = read_text(path)
     try:
-        data = json.loads(text)
+        return json.loads(text)
     except json.JSONDecodeError as err:
         raise InputError(f"invalid JSON: {err.msg}", file, err.lineno, err.colno) from None
     except RecursionError:
@@ -71,7 +69,15 @@ def read_controller(path: str | os.PathLike, model: ExplicitPomdp | None = None)
     except ValueError:                        # an integer beyond Python's limit on digits
         raise InputError("invalid JSON: a number with too many digits, expected node ids",
                          file) from None
-    controller = controller_from_json(data, file)
+
+
+def read_controller(path: str | os.PathLike, model: ExplicitPomdp | None = None) -> Controller:
+    """Read and validate a controller file; every mistake is an :class:`InputError`.
+
+    With ``model``, the controller must also use only the model's actions and observations.
+    """
+    file = str(path)
+    controller = controller_from_json(read_json_object(path), file)
     if model is not None:
         check_names(controller, model, file)
     return controller

@@ -27,7 +27,19 @@ from .compile import SymbolicPomdp, compile_explicit
 from .controller import extract, uniform_controller
 from .fixpoints import (Winning, almost_sure_buchi, almost_sure_reach, reachable,
                         safe_region)
-from .supports import LAYOUTS, layout as build_layout
+from .supports import LAYOUTS as SUPPORT_LAYOUTS, layout as build_layout
+from .antichain import solve_antichain, winning_support
+from .certificate import Certificate
+from .support_controller import listed_controller
+
+LAYOUTS = (*SUPPORT_LAYOUTS, "antichain")
+"""How the engine keeps belief supports: listed in one of the support layouts, or not
+listed at all (``antichain``: downward-closed families, reachability and Buchi only)."""
+
+LISTED_STATES, LISTED_LIMIT = 5_000, 5_000
+"""The antichain method lists its certified controller (for the product-chain checker, the
+controller file and DOT) on models of at most LISTED_STATES states, when at most
+LISTED_LIMIT supports are reachable under it; otherwise the certificate is the witness."""
 
 
 @dataclass(frozen=True)
@@ -35,7 +47,10 @@ class SymbolicSolution:
     """Verdict, witness and measurements, with the keys of ``explicit.solver.Solution``.
 
     ``stats`` adds ``bdd_backend``, ``bdd_peak_nodes`` (CUDD's peak of live nodes),
-    ``layout`` and ``iterations`` (rounds of every fixpoint, by name).
+    ``layout`` and ``iterations`` (rounds of every fixpoint, by name).  The antichain
+    layout gives a YES with its ``certificate`` for ``model`` (the normalised POMDP it was
+    computed on; ``symbolic.certificate.check_certificate`` checks it), and the listed
+    ``controller`` only where it has at most ``LISTED_LIMIT`` nodes.
     """
 
     verdict: bool
@@ -44,6 +59,8 @@ class SymbolicSolution:
     reason: str
     stats: dict[str, Any] = field(default_factory=dict)
     times: dict[str, float] = field(default_factory=dict)
+    certificate: Certificate | None = None
+    model: SymbolicPomdp | None = None
 
 
 Progress = Callable[[str, dict[str, Any]], None]
@@ -66,12 +83,14 @@ class _Run:
         self.times[name] = self.times.get(name, 0.0) + time.perf_counter() - start
 
     def solution(self, m: SymbolicPomdp, verdict: bool, controller: Controller | None,
-                 method: str, reason: str) -> SymbolicSolution:
+                 method: str, reason: str, certificate: Certificate | None = None
+                 ) -> SymbolicSolution:
         info = backend.stats(m.enc.bdd)
         self.stats.update(bdd_backend=info["backend"], bdd_vars=info["vars"],
                           bdd_peak_nodes=info["peak_live_nodes"],
                           bdd_final_nodes=info["live_nodes"], iterations=self.iterations)
-        return SymbolicSolution(verdict, controller, method, reason, self.stats, self.times)
+        return SymbolicSolution(verdict, controller, method, reason, self.stats, self.times,
+                                certificate, m if certificate is not None else None)
 
 
 def fast_path(m: SymbolicPomdp) -> str | None:
@@ -102,8 +121,9 @@ def solve_pomdp(m: SymbolicPomdp, layout: str = "hybrid", method: str = "auto",
                 progress: Progress | None = None) -> SymbolicSolution:
     """Almost-sure parity under finite memory for a POMDP on BDDs.
 
-    ``layout`` is "hybrid", "full" or "sets" (ALGORITHM.md 6.6, symbolic/README.md; "sets"
-    covers the (state, support) product of the fast paths only); ``method`` as in
+    ``layout`` is "hybrid", "full", "sets" or "antichain" (ALGORITHM.md 6.6,
+    symbolic/README.md; "sets" and "antichain" cover the (state, support) product of the
+    fast paths only); ``method`` as in
     ``explicit.solver.solve`` ("general" always runs the full pipeline; "reach" and "buchi"
     the fast paths, raising :class:`NotApplicable` where they do not apply).  ``times`` are
     phases already spent (the build), reported with the solver's own; ``progress(phase,
@@ -118,6 +138,10 @@ def solve_pomdp(m: SymbolicPomdp, layout: str = "hybrid", method: str = "auto",
     m = normalised(m)
     kind = classify(tuple(m.priority))
     chosen = choose_method(method, kind, m.priority, lambda: fast_path(m))
+    if layout == "antichain" and chosen not in ("reach", "buchi"):
+        raise NotApplicable("the antichain layout solves reachability and Buchi objectives "
+                            "(the (state, support) product); this objective needs recurrence "
+                            "guesses: use --layout hybrid or full")
     if chosen == "trivial":
         with run.phase("supports"):
             supports = build_layout(layout, m, {}, guesses=False)
@@ -126,6 +150,8 @@ def solve_pomdp(m: SymbolicPomdp, layout: str = "hybrid", method: str = "auto",
         winning = kind is PriorityClass.ALL_EVEN
         controller = uniform_controller(m) if winning and extract_controller else None
         return run.solution(m, winning, controller, "trivial", kind.value)
+    if layout == "antichain":
+        return _solve_antichain(m, chosen, extract_controller, run)
     if chosen in ("reach", "buchi"):
         return _solve_fast(m, layout, chosen, extract_controller, run)
     if layout == "sets":
@@ -208,7 +234,36 @@ def _solve_fast(m: SymbolicPomdp, layout: str, method: str,
                else almost_sure_buchi(gh, gh.target, within))
     run.iterations.update({f"{method}_{k}": v for k, v in win.stats.items()})
     winning, controller = _verdict(m, gh, win, extract_controller, run)
+    return run.solution(m, winning, controller, method, _fast_reason(method, winning))
+
+
+def _fast_reason(method: str, winning: bool) -> str:
     goal = "reached" if method == "reach" else "visited infinitely often"
-    reason = (f"priority-0 states are {goal} almost surely from the initial belief" if winning
-              else f"no controller makes sure the priority-0 states are {goal}")
-    return run.solution(m, winning, controller, method, reason)
+    return (f"priority-0 states are {goal} almost surely from the initial belief" if winning
+            else f"no controller makes sure the priority-0 states are {goal}")
+
+
+def _solve_antichain(m: SymbolicPomdp, method: str, extract_controller: bool,
+                     run: _Run) -> SymbolicSolution:
+    """The fast path on downward-closed families of supports (symbolic/antichain.py): no
+    support is listed; a YES carries its certificate."""
+    def progress(stats: dict[str, int]) -> None:
+        if run.progress is not None:
+            run.progress("fixpoints", dict(run.stats, **stats, bdd_nodes=len(m.enc.bdd)))
+
+    with run.phase("fixpoints"):
+        alive = can_reach(m, m.priority[0])
+        win = solve_antichain(m, m.priority[0], alive, method == "buchi", progress)
+    cert = win.certificate
+    run.stats.update(supports=None, max_support=None, product_states=None,
+                     product_observations=None, antichain=win.stats)
+    run.iterations.update(outer=win.stats["outer_rounds"], inner=win.stats["inner_rounds"])
+    c0 = next(c for c, cc in enumerate(m.observation) if m.initial & ~cc == m.enc.bdd.false)
+    winning = winning_support(cert, c0, m.initial)
+    controller = None
+    if winning and extract_controller and run.stats["states"] <= LISTED_STATES:
+        with run.phase("controller"):
+            controller = listed_controller(m, cert, LISTED_LIMIT)
+        run.stats["controller_nodes"] = None if controller is None else controller.num_nodes
+    return run.solution(m, winning, controller, method, _fast_reason(method, winning),
+                        cert if winning else None)

@@ -61,13 +61,19 @@ except pytest.skip.Exception:  # pragma: no cover - stormpy missing
 ROOT = Path(__file__).resolve().parents[1]
 PRISM = ROOT / "models" / "prism"
 BAD = Path(__file__).resolve().parent / "bad_inputs"
-LAYOUTS = ("hybrid", "full", "sets")
+LAYOUTS = ("hybrid", "full", "sets", "antichain")
+LISTING = ("hybrid", "full", "sets")
+"""The layouts that list belief supports: they give the explicit engine's sizes."""
 FAST = ("reach", "buchi")
 KEYS = ("verdict", "method", "states", "reduced_states", "supports", "max_support",
         "product_states", "product_observations", "controller_nodes", "controller_checked")
-SETS_REFUSAL = ("almostsure: error: the sets layout solves reachability and Buchi objectives "
-                "(the (state, support) product); this objective needs recurrence guesses: use "
-                "--layout hybrid or full")
+REFUSAL = ("almostsure: error: the {} layout solves reachability and Buchi objectives "
+           "(the (state, support) product); this objective needs recurrence guesses: use "
+           "--layout hybrid or full\n")
+ANTICHAIN_KEYS = ("verdict", "method", "states", "reduced_states", "controller_checked")
+"""What the antichain layout must give as the explicit engine does (it lists no supports;
+``controller_checked`` covers its certificate and, on models of at most
+symbolic.solver.LISTED_STATES states, its listed controller)."""
 
 
 class Case(NamedTuple):
@@ -262,16 +268,19 @@ def test_symbolic_engine_gives_the_explicit_result(case_id: str, layout: str, tm
     expected = _explicit(case, argv)
     fast = expected["method"] in FAST
     symbolic = [*argv, "--engine", "symbolic"]
-    if layout == "sets" and expected["method"] == "general":
-        assert run_check([*symbolic, "--layout", "sets"]) == (2, None, SETS_REFUSAL + "\n")
+    if layout in ("sets", "antichain") and expected["method"] == "general":
+        assert run_check([*symbolic, "--layout", layout]) == (2, None, REFUSAL.format(layout))
         return
     default = "sets" if fast else "hybrid"
     status, result, err = run_check(symbolic if layout == default
                                     else [*symbolic, "--layout", layout])
     assert status == (0 if expected["verdict"] else 1), err
     assert (result["file"], result["engine"], result["layout"]) == (argv[0], "symbolic", layout)
-    want = {key: expected[key] for key in KEYS}
-    assert {key: result[key] for key in KEYS} == want
+    keys = KEYS if layout in LISTING else ANTICHAIN_KEYS
+    assert {key: result[key] for key in keys} == {key: expected[key] for key in keys}
+    if layout == "antichain" and expected["method"] in FAST:
+        assert result["supports"] is None
+        assert result["antichain"]["outer_rounds"] >= 1
     assert {key: result.get(key) for key in INFO} == {key: expected.get(key) for key in INFO}
 
 
