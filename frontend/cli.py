@@ -48,7 +48,7 @@ from .props import parse_ltl, show
 from .spot_backend import spot_translate
 
 EXIT_WINNING, EXIT_NOT_WINNING, EXIT_ERROR, EXIT_LIMIT = 0, 1, 2, 3
-ENGINES = ("explicit", "symbolic")
+ENGINES = ("explicit", "symbolic", "auto")
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -66,10 +66,15 @@ def _parser() -> argparse.ArgumentParser:
                             "that fast path")
     check.add_argument("--engine", choices=ENGINES, default="explicit",
                        help="explicit (default): supports as bitmasks, state by state; "
-                            "symbolic: BDDs (see --layout)")
+                            "symbolic: BDDs (see --layout); auto: the symbolic antichain "
+                            "layout where its rule chooses it (a PRISM program with a "
+                            "reachability or Buchi objective and large observation classes), "
+                            "the explicit engine otherwise")
     check.add_argument("--layout", choices=LAYOUTS,
-                       help="symbolic engine: how belief supports are kept (hybrid, the "
-                            "default: numbered supports, guesses as bits; full: one bit per "
+                       help="symbolic engine: how belief supports are kept (by default "
+                            "antichain or sets for reachability and Buchi objectives, by the "
+                            "size of the observation classes, hybrid otherwise; hybrid: "
+                            "numbered supports, guesses as bits; full: one bit per "
                             "position of an observation class; sets: each support a BDD over "
                             "the model's states, for reachability and Buchi objectives; "
                             "antichain: supports never listed, maximal winning supports only, "
@@ -173,7 +178,7 @@ def _check(args: argparse.Namespace) -> int:
 
 def _check_engine_options(args: argparse.Namespace) -> None:
     """Refuse options that the chosen engine does not have."""
-    if args.engine == "explicit":
+    if args.engine != "symbolic":
         given = [f"--{name.replace('_', '-')}" for name in ("layout", "max_nodes")
                  if getattr(args, name) is not None] + (["--reorder"] if args.reorder else [])
         if given:
@@ -187,16 +192,22 @@ def _load(args: argparse.Namespace) -> Loaded | SymbolicLoaded:
     """The model with its objective: a PRISM program goes straight to BDDs for the symbolic
     engine; every other input (and every input of the explicit engine) is read state by
     state."""
-    if args.engine == "symbolic" and Path(args.file).suffix.lower() in PRISM_SUFFIXES:
-        return load_symbolic(args)
+    if args.engine in ("symbolic", "auto") and Path(args.file).suffix.lower() in PRISM_SUFFIXES:
+        loaded = load_symbolic(args)
+        if args.engine == "symbolic":
+            return loaded
+        args.chosen_layout = symbolic_solver.choose_layout(loaded.pomdp, args.method)
+        if args.chosen_layout == "antichain":
+            args.engine = "symbolic"
+            return loaded
+    args.engine = "explicit"    # --engine auto: the antichain layout does not pay here
     return load_model(args)
 
 
 def _solve(loaded: Loaded | SymbolicLoaded, args: argparse.Namespace,
            display: ProgressDisplay) -> Solution:
-    """Run the chosen engine on the loaded POMDP.  The symbolic engine's default layout is
-    "sets" for a PRISM program whose objective has a fast path (reachability, Buchi), and
-    "hybrid" otherwise (symbolic/README.md gives the measurements)."""
+    """Run the chosen engine on the loaded POMDP; the symbolic engine's default layout is
+    ``symbolic.solver.choose_layout``'s (symbolic/README.md gives the measurements)."""
     if args.engine == "explicit":
         return solve(loaded.pomdp, method=args.method, progress=display.update,
                      max_states=args.max_states)
@@ -209,13 +220,13 @@ def _solve(loaded: Loaded | SymbolicLoaded, args: argparse.Namespace,
                                f"({stats['bdd_nodes']} live)")
 
     if isinstance(loaded, Loaded):
-        return symbolic_solver.solve_symbolic(loaded.pomdp, layout=args.layout or "hybrid",
+        layout = args.layout if args.layout not in (None, "auto") else "hybrid"
+        return symbolic_solver.solve_symbolic(loaded.pomdp, layout=layout,
                                               method=args.method, reordering=args.reorder,
                                               progress=progress)
     m = loaded.pomdp
-    fast = symbolic_solver.fast_path(normalised(m)) is not None and args.method != "general"
-    return symbolic_solver.solve_pomdp(m, args.layout or ("sets" if fast else "hybrid"),
-                                       args.method, progress=progress)
+    return symbolic_solver.solve_pomdp(m, args.layout or "auto", args.method, progress=progress,
+                                       chosen_layout=getattr(args, "chosen_layout", None))
 
 
 def _check_witness(loaded: Loaded | SymbolicLoaded, solution: Solution,
@@ -300,8 +311,9 @@ def result_object(loaded: Loaded, args: argparse.Namespace, solution: Solution,
     }
     if args.engine == "symbolic":
         result.update({key: stats[key] for key in SYMBOLIC_KEYS})
-        if "antichain" in stats:
-            result["antichain"] = stats["antichain"]
+        for key in ("antichain", "antichain_given_up"):
+            if key in stats:
+                result[key] = stats[key]
     result.update(loaded.info)
     return result
 

@@ -45,7 +45,7 @@ covering; sizes (BDD counts) filter subset tests; preimages are memoised.
 from __future__ import annotations
 
 import heapq
-import random
+import time
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field, replace
 
@@ -67,77 +67,84 @@ class AntichainWinning:
     stats: dict[str, int] = field(default_factory=dict)
 
 
-EXACT_STATES = 4096
+EXACT_STATES = 1 << 14
 """Observation classes of at most this many states keep every support also as a bitmask
-over the class (subset tests are integer operations); larger classes use samples."""
-
-SAMPLES = 64
-"""States sampled per larger class for the signatures of its supports."""
+over the class, so that subset tests, sizes and unions are integer operations; larger
+classes use BDD tests after a size test."""
 
 
 class _Signatures:
-    r"""A bitmask sig(Y) per support Y of class c with Y \subseteq Y' => sig(Y) \subseteq sig(Y').
+    r"""sig(Y), for a support Y of a class c of at most EXACT_STATES states, is Y as a
+    bitmask over the states of C_c, bit k for the k-th state of C_c in the order of the
+    BDD's variables (so sig(Y) \subseteq sig(Y') iff Y \subseteq Y'); for a larger class 0.
 
-    For a class of at most EXACT_STATES states, sig(Y) is Y itself over the class's states
-    (exact: sig(Y) \subseteq sig(Y') iff Y \subseteq Y'); for a larger one, the set of SAMPLES
-    states of the class (drawn once, seeded) that Y holds (a filter before a BDD test)."""
+    With h_i the i-th state bit in the variable order and f_0, f_1 the cofactors by it,
+
+        mask(u, C, i) = mask(u_0, C_0, i+1) | mask(u_1, C_1, i+1) << #C_0     (#: states)
+
+    computed by one descent of u and C together, memoised on (u, C, i)."""
 
     def __init__(self, m: SymbolicPomdp, classes: tuple[Bdd, ...]) -> None:
-        self.m, self.enc = m, m.enc
-        self.exact: list[bool] = []
-        self.index: list[dict[tuple[int, ...], int]] = []
-        self.samples: list[list[dict[str, bool]]] = []
-        self.classes = classes
+        bdd = m.enc.bdd
+        self.classes, self.true, self.false = classes, bdd.true, bdd.false
+        self.order = sorted(m.enc.vars(m.state), key=bdd.level_of_var)
+        self.level = {v: i for i, v in enumerate(self.order)}
+        self._counts: dict[tuple[Bdd, int], int] = {}
+        self._masks: dict[tuple[Bdd, Bdd, int], int] = {}
         self._memo: dict[tuple[int, Bdd], int] = {}
-        nvars = len(m.enc.vars(m.state))
-        rng = random.Random(0)
-        for cc in classes:
-            exact = int(m.enc.bdd.count(cc, nvars=nvars)) <= EXACT_STATES
-            self.exact.append(exact)
-            self.index.append({code: i for i, code in enumerate(m.enc.rows(cc, m.state))}
-                              if exact else {})
-            self.samples.append([] if exact else
-                                [_random_member(cc, m.enc.vars(m.state), rng)
-                                 for _ in range(SAMPLES)])
+        self.exact = [self._count(cc, 0) <= EXACT_STATES for cc in classes]
 
     def of(self, c: int, u: Bdd) -> int:
         """sig(u /\\ C_c)."""
+        if not self.exact[c]:
+            return 0
         mask = self._memo.get((c, u))
         if mask is None:
-            mask = 0
-            if self.exact[c]:
-                index = self.index[c]
-                for code in self.enc.rows(u & self.classes[c], self.m.state):
-                    mask |= 1 << index[code]
-            else:
-                true = u.bdd.true
-                for i, point in enumerate(self.samples[c]):
-                    if u.bdd.let(point, u) == true:
-                        mask |= 1 << i
-            self._memo[(c, u)] = mask
+            cc = self.classes[c]
+            mask = self._memo[(c, u)] = self._mask(u & cc, cc, 0)
         return mask
 
+    def _cofactors(self, f: Bdd, i: int) -> tuple[Bdd, Bdd]:
+        if f == self.true or f == self.false or self.level[f.var] > i:
+            return f, f
+        low, high = f.low, f.high
+        return (~low, ~high) if f.negated else (low, high)
 
-def _random_member(u: Bdd, bits: frozenset[str], rng: random.Random) -> dict[str, bool]:
-    """A full assignment of ``bits`` inside the non-empty ``u``: a random path to TRUE,
-    the bits off the path drawn at random."""
-    point = {b: rng.random() < 0.5 for b in sorted(bits)}
-    node, true, false = u, u.bdd.true, u.bdd.false
-    while node != true:
-        low, high = node.low, node.high
-        if node.negated:
-            low, high = ~low, ~high
-        choices = [(v, child) for v, child in ((False, low), (True, high)) if child != false]
-        point[node.var], node = choices[rng.randrange(len(choices))]
-    return point
+    def _count(self, c: Bdd, i: int) -> int:
+        """The assignments of the state bits from the i-th on that satisfy c."""
+        if c == self.false:
+            return 0
+        if c == self.true:
+            return 1 << (len(self.order) - i)
+        key = (c, i)
+        n = self._counts.get(key)
+        if n is None:
+            low, high = self._cofactors(c, i)
+            n = self._counts[key] = self._count(low, i + 1) + self._count(high, i + 1)
+        return n
+
+    def _mask(self, u: Bdd, c: Bdd, i: int) -> int:
+        if u == self.false:
+            return 0
+        if u == c:
+            return (1 << self._count(c, i)) - 1
+        key = (u, c, i)
+        mask = self._masks.get(key)
+        if mask is None:
+            (u0, u1), (c0, c1) = self._cofactors(u, i), self._cofactors(c, i)
+            mask = self._masks[key] = (self._mask(u0, c0, i + 1)
+                                       | self._mask(u1, c1, i + 1) << self._count(c0, i + 1))
+        return mask
 
 
 class _Solver:
     """The preimages of one model, memoised, and the operators of the module docstring."""
 
     def __init__(self, m: SymbolicPomdp, target: Bdd, alive: Bdd, buchi: bool,
-                 progress: Callable[[dict[str, int]], None] | None) -> None:
+                 progress: Callable[[dict[str, int]], None] | None,
+                 deadline: float | None = None) -> None:
         enc = m.enc
+        self.deadline = deadline
         self.m, self.bdd, self.target, self.buchi = m, enc.bdd, target, buchi
         self.progress = progress
         self.nvars = len(enc.vars(m.state))
@@ -286,6 +293,7 @@ class _Solver:
                 if y & self.target != self.bdd.false:
                     add(Block(c, y, y & self.target, 0))
         while heap:
+            self._on_time()
             *_, j = heapq.heappop(heap)
             if j in dominated:
                 continue
@@ -328,6 +336,7 @@ class _Solver:
             if y in memo:
                 return memo[y]
             self.stats["refinements"] += 1
+            self._on_time()
             good = self.bdd.false
             for b in mine:
                 if self.subset(c, y, b.y):
@@ -344,6 +353,10 @@ class _Solver:
             return memo[y]
 
         return refine(m)
+
+    def _on_time(self) -> None:
+        if self.deadline is not None and time.perf_counter() > self.deadline:
+            raise OverBudget(self.stats)
 
     def solve(self) -> AntichainWinning:
         z_sets: Antichains = tuple(
@@ -381,13 +394,19 @@ def _with_ancestors(blocks: list[Block], chosen: list[int]) -> tuple[Block, ...]
                          else number[blocks[j].parent]) for j in order)
 
 
+class OverBudget(Exception):
+    """The computation passed its deadline (``args[0]``: the statistics so far)."""
+
+
 def solve_antichain(m: SymbolicPomdp, target: Bdd, alive: Bdd, buchi: bool,
-                    progress: Callable[[dict[str, int]], None] | None = None
-                    ) -> AntichainWinning:
+                    progress: Callable[[dict[str, int]], None] | None = None,
+                    budget_s: float | None = None) -> AntichainWinning:
     """Z* of Reach(T) (``buchi`` False, T absorbing) or Buchi(T) on the (state, support)
     product of ``m``, starting from the supports inside ``alive`` (the states with a path to
-    T); ``progress`` hears the statistics after every outer round."""
-    return _Solver(m, target, alive, buchi, progress).solve()
+    T); ``progress`` hears the statistics after every outer round.  With ``budget_s``,
+    :class:`OverBudget` is raised once that many seconds have passed."""
+    deadline = None if budget_s is None else time.perf_counter() + budget_s
+    return _Solver(m, target, alive, buchi, progress, deadline).solve()
 
 
 def winning_support(cert: Certificate, c: int, y: Bdd) -> bool:

@@ -28,15 +28,16 @@ from .controller import extract, uniform_controller
 from .fixpoints import (Winning, almost_sure_buchi, almost_sure_reach, reachable,
                         safe_region)
 from .supports import LAYOUTS as SUPPORT_LAYOUTS, layout as build_layout
-from .antichain import solve_antichain, winning_support
+from .antichain import OverBudget, solve_antichain, winning_support
 from .certificate import Certificate
-from .support_controller import listed_controller
+from .support_controller import count_supports, listed_controller
 
-LAYOUTS = (*SUPPORT_LAYOUTS, "antichain")
+LAYOUTS = ("auto", *SUPPORT_LAYOUTS, "antichain")
 """How the engine keeps belief supports: listed in one of the support layouts, or not
-listed at all (``antichain``: downward-closed families, reachability and Buchi only)."""
+listed at all (``antichain``: downward-closed families, reachability and Buchi only);
+``auto`` chooses (:func:`choose_layout`)."""
 
-LISTED_STATES, LISTED_LIMIT = 5_000, 5_000
+LISTED_STATES, LISTED_LIMIT = 1_000, 2_000
 """The antichain method lists its certified controller (for the product-chain checker, the
 controller file and DOT) on models of at most LISTED_STATES states, when at most
 LISTED_LIMIT supports are reachable under it; otherwise the certificate is the witness."""
@@ -103,6 +104,32 @@ def fast_path(m: SymbolicPomdp) -> str | None:
     return "reach" if leaving == m.enc.bdd.false else "buchi"
 
 
+ANTICHAIN_CLASS_STATES, ANTICHAIN_SUPPORTS = 10, 2_000
+"""The antichain layout is chosen for reachability and Buchi objectives when the
+observation classes hold at least ANTICHAIN_CLASS_STATES states on average and more than
+ANTICHAIN_SUPPORTS belief supports are reachable (measured, experiments/results/antichain.md:
+with many small classes, or few supports, listing them is faster)."""
+
+ANTICHAIN_BUDGET_S, ANTICHAIN_BUDGET_PER_STATE_S = 10.0, 0.002
+"""Under ``auto``, the antichain layout gives up after max(ANTICHAIN_BUDGET_S,
+ANTICHAIN_BUDGET_PER_STATE_S * states) seconds and the supports are listed instead (the
+"sequencing and avoiding" rows of Table 1: blocks multiply where few supports are
+reachable)."""
+
+
+def choose_layout(m: SymbolicPomdp, method: str = "auto") -> str:
+    """The default layout for ``m``: "hybrid" for objectives that need recurrence guesses;
+    on a fast path (reachability, Buchi) "antichain" where the rule of ANTICHAIN_CLASS_STATES
+    and ANTICHAIN_SUPPORTS picks it (the supports are counted up to that bound only), and
+    "sets" (listing) otherwise."""
+    if method == "general" or fast_path(normalised(m)) is None:
+        return "hybrid"
+    states = m.enc.bdd.count(m.states, nvars=len(m.enc.vars(m.state)))
+    if states < ANTICHAIN_CLASS_STATES * len(m.observation):
+        return "sets"
+    return "sets" if count_supports(m, ANTICHAIN_SUPPORTS) is not None else "antichain"
+
+
 def solve_symbolic(g: ExplicitPomdp, layout: str = "hybrid", method: str = "auto",
                    extract_controller: bool = True, bdd: str | None = None,
                    reordering: bool = False, progress: Progress | None = None
@@ -118,19 +145,27 @@ def solve_symbolic(g: ExplicitPomdp, layout: str = "hybrid", method: str = "auto
 
 def solve_pomdp(m: SymbolicPomdp, layout: str = "hybrid", method: str = "auto",
                 extract_controller: bool = True, times: dict[str, float] | None = None,
-                progress: Progress | None = None) -> SymbolicSolution:
+                progress: Progress | None = None, chosen_layout: str | None = None
+                ) -> SymbolicSolution:
     """Almost-sure parity under finite memory for a POMDP on BDDs.
 
-    ``layout`` is "hybrid", "full", "sets" or "antichain" (ALGORITHM.md 6.6,
-    symbolic/README.md; "sets" and "antichain" cover the (state, support) product of the
-    fast paths only); ``method`` as in
+    ``layout`` is "auto" (:func:`choose_layout`, with the antichain layout's time budget),
+    "hybrid", "full", "sets" or "antichain" (ALGORITHM.md 6.6, symbolic/README.md; "sets"
+    and "antichain" cover the (state, support) product of the fast paths only); ``method`` as in
     ``explicit.solver.solve`` ("general" always runs the full pipeline; "reach" and "buchi"
     the fast paths, raising :class:`NotApplicable` where they do not apply).  ``times`` are
     phases already spent (the build), reported with the solver's own; ``progress(phase,
-    stats)`` hears of each phase as it starts (with the live BDD nodes).
+    stats)`` hears of each phase as it starts (with the live BDD nodes);
+    ``chosen_layout`` is what :func:`choose_layout` already gave for ``m`` under "auto".
     """
     if layout not in LAYOUTS:
         raise ValueError(f"unknown layout {layout!r}; expected one of {', '.join(LAYOUTS)}")
+    budget = None
+    if layout == "auto":
+        layout = chosen_layout or choose_layout(m, method)
+        if layout == "antichain":
+            states = m.enc.bdd.count(m.states, nvars=len(m.enc.vars(m.state)))
+            budget = max(ANTICHAIN_BUDGET_S, ANTICHAIN_BUDGET_PER_STATE_S * states)
     run = _Run(m.enc.bdd, progress, times=dict(times or {}))
     n = int(m.enc.bdd.count(m.states, nvars=len(m.enc.vars(m.state))))
     run.stats.update(states=n, reduced_states=reduced_count(frozenset(m.priority), n),
@@ -143,17 +178,25 @@ def solve_pomdp(m: SymbolicPomdp, layout: str = "hybrid", method: str = "auto",
                             "(the (state, support) product); this objective needs recurrence "
                             "guesses: use --layout hybrid or full")
     if chosen == "trivial":
-        with run.phase("supports"):
-            supports = build_layout(layout, m, {}, guesses=False)
-        run.stats.update(supports=supports.num_supports, max_support=supports.max_support,
-                         product_states=0, product_observations=0)
+        if layout == "antichain":
+            run.stats.update(supports=None, max_support=None)
+        else:
+            with run.phase("supports"):
+                supports = build_layout(layout, m, {}, guesses=False)
+            run.stats.update(supports=supports.num_supports, max_support=supports.max_support)
+        run.stats.update(product_states=0, product_observations=0)
         winning = kind is PriorityClass.ALL_EVEN
         controller = uniform_controller(m) if winning and extract_controller else None
         return run.solution(m, winning, controller, "trivial", kind.value)
     if layout == "antichain":
-        return _solve_antichain(m, chosen, extract_controller, run)
+        try:
+            return _solve_antichain(m, chosen, extract_controller, run, budget)
+        except OverBudget as over:
+            run.stats.update(layout="sets", antichain_given_up=dict(over.args[0],
+                                                                    seconds=budget))
     if chosen in ("reach", "buchi"):
-        return _solve_fast(m, layout, chosen, extract_controller, run)
+        return _solve_fast(m, "sets" if layout == "antichain" else layout, chosen,
+                           extract_controller, run)
     if layout == "sets":
         raise NotApplicable("the sets layout solves reachability and Buchi objectives (the "
                             "(state, support) product); this objective needs recurrence "
@@ -244,7 +287,7 @@ def _fast_reason(method: str, winning: bool) -> str:
 
 
 def _solve_antichain(m: SymbolicPomdp, method: str, extract_controller: bool,
-                     run: _Run) -> SymbolicSolution:
+                     run: _Run, budget: float | None = None) -> SymbolicSolution:
     """The fast path on downward-closed families of supports (symbolic/antichain.py): no
     support is listed; a YES carries its certificate."""
     def progress(stats: dict[str, int]) -> None:
@@ -253,7 +296,7 @@ def _solve_antichain(m: SymbolicPomdp, method: str, extract_controller: bool,
 
     with run.phase("fixpoints"):
         alive = can_reach(m, m.priority[0])
-        win = solve_antichain(m, m.priority[0], alive, method == "buchi", progress)
+        win = solve_antichain(m, m.priority[0], alive, method == "buchi", progress, budget)
     cert = win.certificate
     run.stats.update(supports=None, max_support=None, product_states=None,
                      product_observations=None, antichain=win.stats)

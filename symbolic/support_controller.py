@@ -49,6 +49,24 @@ class SupportMemory:
                 if after & cz != self.false}
 
 
+def count_supports(m: SymbolicPomdp, cap: int) -> int | None:
+    """The number of belief supports reachable from {s0} under any actions, or None if it
+    is more than ``cap`` (breadth first, stopping there)."""
+    memory = SupportMemory(m, Certificate("reach", (), {}, ()))
+    seen, frontier = {m.initial}, [m.initial]
+    while frontier:
+        layer, frontier = frontier, []
+        for y in layer:
+            for a in range(m.num_actions):
+                for nxt in memory.update(y, a).values():
+                    if nxt not in seen:
+                        if len(seen) == cap:
+                            return None
+                        seen.add(nxt)
+                        frontier.append(nxt)
+    return len(seen)
+
+
 def listed_controller(m: SymbolicPomdp, cert: Certificate, limit: int) -> Controller | None:
     """The supports reachable from {s0} under the certified controller as a listed
     controller (None if there are more than ``limit``)."""

@@ -24,9 +24,9 @@ true on YES (the controller is checked against the explicit build).  Layouts: *s
 the explicit method is a fast path (reach or buchi) or trivial (all priorities of one
 parity); on the general pipeline ``--layout sets`` must refuse the objective with the
 solver's message; *hybrid* everywhere; *full* where it finishes in
-reasonable time (``OUT_OF_REACH``: not run).  The default layout (no ``--layout``) is run
-in place of the layout it must choose, "sets" on a fast path and "hybrid" otherwise, and the
-``layout`` key of the result says which it chose.
+reasonable time (``OUT_OF_REACH``: not run); *antichain* where the explicit method is a fast
+path, with the explicit verdict and sizes of the input (it lists no supports).  The default
+layout (no ``--layout``) is pinned on models of each kind (``DEFAULT_LAYOUT``).
 
 Error cases give the explicit engine's message on both engines: an undefined label in
 ``--prop``, an out-of-range update, properties the tool refuses, and the hostile automata of
@@ -271,9 +271,7 @@ def test_symbolic_engine_gives_the_explicit_result(case_id: str, layout: str, tm
     if layout in ("sets", "antichain") and expected["method"] == "general":
         assert run_check([*symbolic, "--layout", layout]) == (2, None, REFUSAL.format(layout))
         return
-    default = "sets" if fast else "hybrid"
-    status, result, err = run_check(symbolic if layout == default
-                                    else [*symbolic, "--layout", layout])
+    status, result, err = run_check([*symbolic, "--layout", layout])
     assert status == (0 if expected["verdict"] else 1), err
     assert (result["file"], result["engine"], result["layout"]) == (argv[0], "symbolic", layout)
     keys = KEYS if layout in LISTING else ANTICHAIN_KEYS
@@ -282,6 +280,23 @@ def test_symbolic_engine_gives_the_explicit_result(case_id: str, layout: str, tm
         assert result["supports"] is None
         assert result["antichain"]["outer_rounds"] >= 1
     assert {key: result.get(key) for key in INFO} == {key: expected.get(key) for key in INFO}
+
+
+DEFAULT_LAYOUT = {
+    "unknown_grid 8": "antichain",       # large classes, 2,637 reachable supports
+    "unknown_grid4": "sets",             # large classes, 109 reachable supports
+    "mazeA-liveness": "sets",            # large classes (14 states each), few supports
+    "RS4_2_3": "hybrid",                 # a parity objective: recurrence guesses
+}
+"""case id -> the layout ``symbolic.solver.choose_layout`` must pick for it."""
+
+
+@pytest.mark.parametrize("case_id", DEFAULT_LAYOUT)
+def test_default_layout(case_id: str, tmp_path: Path) -> None:
+    argv = case_argv(CASES[case_id], None, tmp_path)
+    status, result, err = run_check([*argv, "--engine", "symbolic", "--no-check"])
+    assert status in (0, 1), err
+    assert result["layout"] == DEFAULT_LAYOUT[case_id]
 
 
 def test_the_pinned_lists_name_cases() -> None:
