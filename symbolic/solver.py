@@ -173,7 +173,7 @@ def solve_pomdp(m: SymbolicPomdp, layout: str = "hybrid", method: str = "auto",
     m = normalised(m)
     kind = classify(tuple(m.priority))
     chosen = choose_method(method, kind, m.priority, lambda: fast_path(m))
-    if layout == "antichain" and chosen not in ("reach", "buchi"):
+    if layout == "antichain" and chosen not in ("reach", "buchi", "trivial"):
         raise NotApplicable("the antichain layout solves reachability and Buchi objectives "
                             "(the (state, support) product); this objective needs recurrence "
                             "guesses: use --layout hybrid or full")

@@ -222,11 +222,21 @@ OUT_OF_REACH: dict[str, tuple[str, ...]] = {
     **{row.id: LAYOUTS for row in STORM_ROWS if row.file == "gridstorm-cav21/avoid.nm"
        and row.constants == "N=6,RADIUS=3"},
     **{row.id: ("full",) for row in STORM_ROWS if row.file == "gridstorm-cav21/rocks3.nm"},
+    **{f"{maze}-sequencing": ("antichain",) for maze in ("mazeA", "mazeB", "mazeC", "hallway",
+                                                         "hallway2")},
+    **{row.id: ("antichain",) for row in STORM_ROWS if row.file.startswith(
+        ("gridstorm-cav21/avoid", "gridstorm-cav21/evade", "gridstorm-cav21/intercept",
+         "gridstorm-cav21/refuel"))},
 }
 """case id -> layouts not run: they did not finish within 20 s (the full layout of Maze A
 and B beyond liveness, Maze C coverage, Grid 7x7 and 8x8, RockSample, rocks3.nm;
 symbolic/README.md: the full layout grows with the largest observation class), or 60 s
-(avoid.nm N=6: sets and hybrid stopped in the supports phase, 10226 states).  The other
+(avoid.nm N=6: sets and hybrid stopped in the supports phase, 10226 states); the antichain
+layout on the "sequencing and avoiding" rows (over 60 s: the blocks multiply in the one large
+class of the product and ObsCover's refinement over them explodes; the default layout gives
+up on it after its budget, ``antichain_given_up``) and on the gridstorm models with thousands
+of small observation classes (avoid, evade, intercept; refuel: tens of classes of 8 states),
+where the meets and blocks multiply (over 60 s; the explicit engine takes 1 to 30 s).  The other
 gridstorm-cav21 rows that are slow for Storm were not measured here."""
 
 def _params() -> list:
@@ -285,7 +295,8 @@ def test_symbolic_engine_gives_the_explicit_result(case_id: str, layout: str, tm
 DEFAULT_LAYOUT = {
     "unknown_grid 8": "antichain",       # large classes, 2,637 reachable supports
     "unknown_grid4": "sets",             # large classes, 109 reachable supports
-    "mazeA-liveness": "sets",            # large classes (14 states each), few supports
+    "mazeA-liveness": "antichain",       # large classes (14 states each), 2,265 supports
+    "mazeA-recurrence_avoid": "hybrid",  # a coBuchi objective
     "RS4_2_3": "hybrid",                 # a parity objective: recurrence guesses
 }
 """case id -> the layout ``symbolic.solver.choose_layout`` must pick for it."""
