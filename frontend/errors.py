@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import re
+import sys
+from typing import Iterable
 
 _CONTROL = re.compile(r"[\x00-\x1f\x7f]")
 _MAX_WORD = 200
@@ -33,6 +35,15 @@ class InputError(Exception):
             if self.column is not None:
                 where += f":{self.column}"
         return f"{where}: {self.message}"
+
+
+def print_warnings(warnings: Iterable[str], printed: set[str]) -> None:
+    """Print each warning on stderr (``almostsure: warning: ...``) unless it is in ``printed``,
+    the warnings of this run printed so far (a model built twice warns once)."""
+    for warning in warnings:
+        if warning not in printed:
+            printed.add(warning)
+            print(f"almostsure: warning: {printable(warning)}", file=sys.stderr)
 
 
 def line_column(text: str, offset: int) -> tuple[int, int]:

@@ -10,7 +10,6 @@ the PPS text format of the ICRA 2015 tool (priorities in the file).
 from __future__ import annotations
 
 import argparse
-import sys
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -28,7 +27,7 @@ from .automata.hoa import read_hoa
 from .automata.zielonka import to_parity
 from .cassandra import read_cassandra
 from .drn import read_drn
-from .errors import InputError
+from .errors import InputError, print_warnings
 from .ir import Automaton, ExplicitModel, ExplicitPomdp
 from .ltl.translate import atom_expressions, atoms, translate
 from .pps import read_pps
@@ -148,6 +147,12 @@ def load_model(args: argparse.Namespace) -> Loaded:
     return Loaded(pomdp, reach_target=_reach_target(pomdp), info=_sizes(pomdp))
 
 
+def printed_warnings(args: argparse.Namespace) -> set[str]:
+    """The warnings printed so far in this run (kept on ``args``: the symbolic engine's check
+    builds the model a second time)."""
+    return vars(args).setdefault("printed_warnings", set())
+
+
 def _load_prism(args: argparse.Namespace) -> Loaded:
     _refuse_options(args, ("target", "avoid"), "Cassandra models")
     constants: dict[str, str] = {}
@@ -156,8 +161,7 @@ def _load_prism(args: argparse.Namespace) -> Loaded:
     program = read_program(args.file)
     built = build_explicit(program, constants, fix_deadlocks=not args.no_fix_deadlocks,
                            disabled_to_sink=args.disabled_to_sink, max_states=args.max_states)
-    for warning in built.warnings:
-        print(f"almostsure: warning: {warning}", file=sys.stderr)
+    print_warnings(built.warnings, printed_warnings(args))
     info = {"choices": built.stats["choices"], "observations": built.stats["observations"]}
     return _objective(built.model, args, info, built.constants, model_formulas(program))
 

@@ -28,9 +28,9 @@ from symbolic.prism_encode import encode_prism
 from .automata.cleanup import minimize
 from .automata.hoa import read_hoa
 from .automata.zielonka import to_parity
-from .errors import InputError
+from .errors import InputError, print_warnings
 from .ir import Automaton
-from .loading import (automaton_labels, only_one_objective, option_expression,
+from .loading import (automaton_labels, only_one_objective, option_expression, printed_warnings,
                       selected_property)
 from .ltl.translate import atom_expressions, atoms, translate
 from .prism_parser import read_program
@@ -74,6 +74,7 @@ def load_symbolic(args: argparse.Namespace) -> SymbolicLoaded:
                          disabled_to_sink=args.disabled_to_sink,
                          reordering=getattr(args, "reorder", False),
                          max_nodes=getattr(args, "max_nodes", None))
+    print_warnings(model.warnings, printed_warnings(args))
     info = {"choices": _choices(model), "observations": len(model.observations)}
     if args.parity is not None:
         priority = _priorities(model, expand(option_expression(args.parity, "--parity")))

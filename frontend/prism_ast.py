@@ -224,7 +224,8 @@ class Program:
     ``model_type`` is "pomdp", "mdp" or "dtmc".  ``observable_variables`` are the variables of
     all ``observables`` blocks, ``observables`` the named ``observable "n" = e;`` declarations.
     A POMDP with neither is fully observable only if the file says so by listing variables;
-    that decision belongs to the builder.
+    that decision belongs to the builder.  ``storm`` lists the constructs of Storm's dialect
+    that PRISM refuses (``file:line:column: what``), which the builders report as warnings.
     """
 
     file: str
@@ -237,3 +238,4 @@ class Program:
     observable_variables: tuple[ObservableVariable, ...]
     observables: tuple[Observable, ...]
     rewards: tuple[Rewards, ...]
+    storm: tuple[str, ...] = ()

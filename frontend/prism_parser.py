@@ -25,6 +25,7 @@ a probability must be the only update of its command, and a quoted name right af
 from __future__ import annotations
 
 import os
+import re
 from dataclasses import replace
 from functools import lru_cache
 from typing import Iterator
@@ -63,27 +64,27 @@ start: item*
 
 model_type: POMDP | MDP | DTMC | CTMC | PROBABILISTIC | NONDETERMINISTIC | STOCHASTIC | PTA | POPTA
 
-constant: CONST const_type? IDENT (EQ expr)? SEMI
+constant: CONST const_type? ident (EQ expr)? SEMI
 const_type: INT_KW | DOUBLE | BOOL
-bad_constant: CONST IDENT IDENT (EQ expr)? SEMI
+bad_constant: CONST ident ident (EQ expr)? SEMI
 
-formula: FORMULA IDENT EQ expr SEMI
-label: LABEL QUOTED EQ expr SEMI
-observable: OBSERVABLE QUOTED EQ expr SEMI
-observables: OBSERVABLES IDENT (COMMA IDENT)* ENDOBSERVABLES
+formula: FORMULA ident EQ expr SEMI
+label: LABEL (QUOTED | ident) EQ expr SEMI
+observable: OBSERVABLE (QUOTED | ident) EQ expr SEMI
+observables: OBSERVABLES ident (COMMA ident)* ENDOBSERVABLES
 
 global_var: GLOBAL declaration
-declaration: IDENT COLON var_type (INIT expr)? SEMI
+declaration: ident COLON var_type (INIT expr)? SEMI
 var_type: LBRACK expr DOTS expr RBRACK  -> range_type
         | BOOL                          -> bool_type
         | INT_KW                        -> int_type
 
-module: MODULE IDENT declaration* command* ENDMODULE
-renamed_module: MODULE IDENT EQ IDENT LBRACK rename (COMMA rename)* RBRACK ENDMODULE
+module: MODULE ident declaration* command* ENDMODULE
+renamed_module: MODULE ident EQ ident LBRACK rename (COMMA rename)* RBRACK ENDMODULE
 rename: rename_name EQ rename_name
-rename_name: IDENT | MIN | MAX
+rename_name: ident | MIN | MAX
 
-command: LBRACK IDENT? RBRACK expr ARROW updates SEMI
+command: LBRACK ident? RBRACK expr ARROW updates SEMI
 updates: update                                  -> single_update
        | prob_update (PLUS prob_update)*          -> prob_updates
 prob_update: expr COLON update
@@ -92,7 +93,7 @@ update: assignment (AND assignment)*
 assignment: LPAR IDENTPRIME EQ expr RPAR
 
 rewards: REWARDS RNAME? reward_item* ENDREWARDS
-reward_item: LBRACK IDENT? RBRACK expr COLON expr SEMI   -> transition_reward
+reward_item: LBRACK ident? RBRACK expr COLON expr SEMI   -> transition_reward
            | expr COLON expr SEMI                        -> state_reward
 
 // ---- expressions
@@ -124,10 +125,13 @@ reward_item: LBRACK IDENT? RBRACK expr COLON expr SEMI   -> transition_reward
      | FLOAT                               -> float_literal
      | TRUE                                -> bool_literal
      | FALSE                               -> bool_literal
-     | IDENT                               -> name
+     | ident                               -> name
      | QUOTED                              -> label_ref
      | (IDENT | MIN | MAX) LPAR expr (COMMA expr)* RPAR   -> call
      | LPAR expr RPAR                      -> parens
+
+// A name: an identifier, or one of PRISM's keywords that Storm accepts as a name.
+ident: IDENT | STORM_NAME
 
 // ---- terminals
 
@@ -196,8 +200,9 @@ COMMENT: /\/\/[^\n]*/
 BLOCK_COMMENT: /\/\*(.|\n)*?\*\//
 WS: /[ \t\f\r\n]+/
 // RNAME: a quoted name right after "rewards" (retyped by the post-lexer, as PRISM does);
-// RESERVED: a PRISM keyword outside the subset (retyped by the post-lexer, never accepted).
-%declare RNAME RESERVED
+// RESERVED: a PRISM keyword outside the subset (retyped by the post-lexer, never accepted);
+// STORM_NAME: a PRISM keyword that Storm accepts as a name (retyped by the post-lexer).
+%declare RNAME RESERVED STORM_NAME
 %ignore COMMENT
 %ignore BLOCK_COMMENT
 %ignore WS
@@ -217,12 +222,15 @@ _FOREIGN_MODEL_TYPES = {"ma": "a Markov automaton (Storm)",
                         "tsg": "a turn-based stochastic game (PRISM-games)",
                         "lts": "a labelled transition system"}
 
-# PRISM's keywords that the grammar does not use (prism/src/parser/PrismParser.jj); the
-# post-lexer turns them into RESERVED tokens, which no rule accepts.
-RESERVED_UNUSED = frozenset(
-    "A C E F G I P R S U W X clock endinit endinvariant endsystem filter func invariant maxmax "
-    "maxmin minmax minmin Pmaxmax Pmaxmin Pmax Pminmax Pminmin Pmin prob rate Rmaxmax Rmaxmin "
-    "Rmax Rminmax Rminmin Rmin system".split())
+# PRISM's keywords that the grammar does not use (prism/src/parser/PrismParser.jj).  Storm's
+# parser reserves fewer words (keywordsStruct in storm-parsers/parser/PrismParserGrammar.h):
+# the post-lexer turns the ones Storm accepts as names into STORM_NAME tokens (names, with a
+# warning), the others into RESERVED tokens, which no rule accepts.
+STORM_NAMES = frozenset(
+    "A C E F G I P R S U W X filter maxmax maxmin minmax minmin Pmaxmax Pmaxmin Pmax Pminmax "
+    "Pminmin Pmin Rmaxmax Rmaxmin Rmax Rminmax Rminmin Rmin".split())
+RESERVED_UNUSED = STORM_NAMES | frozenset(
+    "clock endinit endinvariant endsystem func invariant prob rate system".split())
 
 # Why a keyword outside the subset is refused, by keyword.
 _UNSUPPORTED_KEYWORDS = {
@@ -260,7 +268,7 @@ def parse_program(text: str, file: str = "<input>") -> Program:
         raise InputError(refused.message, file, refused.pos.line, refused.pos.column) from None
     except UnexpectedInput as err:
         raise _syntax_error(err, text, file) from None
-    return _program(items, file)
+    return replace(_program(items, file), storm=_storm_constructs(parser, text, file))
 
 
 def read_program(path: str | os.PathLike) -> Program:
@@ -287,7 +295,8 @@ class _PostLexer:
 
     A quoted name right after ``rewards`` becomes RNAME (the name of the reward structure, as
     in PRISM, not a label reference starting the first item), and an identifier that is a
-    PRISM keyword outside the subset becomes RESERVED.
+    PRISM keyword outside the subset becomes STORM_NAME if Storm accepts it as a name,
+    otherwise RESERVED.
     """
 
     always_accept = ()
@@ -296,7 +305,7 @@ class _PostLexer:
         previous = None
         for token in stream:
             if token.type == "IDENT" and token.value in RESERVED_UNUSED:
-                token.type = "RESERVED"
+                token.type = "STORM_NAME" if token.value in STORM_NAMES else "RESERVED"
             elif token.type == "QUOTED" and previous == "REWARDS":
                 token.type = "RNAME"
             previous = token.type
@@ -324,6 +333,11 @@ def _name_of(token: Token) -> str:
     return name
 
 
+def _declared_name(token: Token) -> str:
+    """The name of a label or observable: quoted, or bare as Storm allows."""
+    return token.value if token.type == "IDENT" else _name_of(token)
+
+
 class _Builder(Transformer):
     """Builds the prism_ast objects while the LALR parser reduces (inline transformer).
 
@@ -335,6 +349,9 @@ class _Builder(Transformer):
 
     def start(self, items: list) -> list:
         return items
+
+    def ident(self, children: list) -> Token:
+        return Token.new_borrow_pos("IDENT", children[0].value, children[0])
 
     def model_type(self, children: list) -> tuple:
         token = children[0]
@@ -364,10 +381,11 @@ class _Builder(Transformer):
         return ("formula", Formula(children[1].value, children[3], _pos(children[0])))
 
     def label(self, children: list) -> tuple:
-        return ("label", Label(_name_of(children[1]), children[3], _pos(children[0])))
+        return ("label", Label(_declared_name(children[1]), children[3], _pos(children[0])))
 
     def observable(self, children: list) -> tuple:
-        return ("observable", Observable(_name_of(children[1]), children[3], _pos(children[0])))
+        return ("observable", Observable(_declared_name(children[1]), children[3],
+                                         _pos(children[0])))
 
     def observables(self, children: list) -> tuple:
         names = [ObservableVariable(t.value, _pos(t)) for t in children[1:-1] if t.type == "IDENT"]
@@ -501,6 +519,37 @@ class _Builder(Transformer):
         return replace(children[1], pos=_pos(children[0]))
 
 
+# ---- Storm's dialect ----------------------------------------------------------------------
+
+
+def _storm_constructs(parser: Lark, text: str, file: str) -> tuple[str, ...]:
+    """The constructs of Storm's dialect that PRISM refuses, in a file that parsed, each as
+    ``file:line:column: what`` (the first use of each keyword as a name; every label or
+    observable named without quotes)."""
+    if not _MAYBE_STORM.search(text):
+        return ()
+    notes: list[str] = []
+    seen: set[str] = set()
+    previous = None
+    for token in parser.lex(text):
+        where = f"{file}:{token.line}:{token.column}"
+        if token.type == "STORM_NAME" and token.value not in seen:
+            seen.add(token.value)
+            notes.append(f"{where}: '{token.value}' is a PRISM keyword, which PRISM refuses "
+                         "as a name; read as Storm reads it, as a name")
+        elif token.type == "IDENT" and previous in ("LABEL", "OBSERVABLE"):
+            notes.append(f"{where}: {previous.lower()} name '{token.value}' without quotes, "
+                         f"which PRISM refuses; read as Storm reads it, as \"{token.value}\"")
+        previous = token.type
+    return tuple(notes)
+
+
+# A cheap test before lexing again: a keyword Storm accepts as a name, or an unquoted name
+# after ``label`` or ``observable``.
+_MAYBE_STORM = re.compile(r"\b(?:%s)\b|\b(?:label|observable)\s+[A-Za-z_]"
+                          % "|".join(sorted(STORM_NAMES)))
+
+
 # ---- the program -------------------------------------------------------------------------
 
 
@@ -614,7 +663,7 @@ def _token_message(token: Token, expected: set[str]) -> str:
 
 def _expected(expected: set[str] | frozenset[str]) -> str:
     """``expected X``, ``expected X or Y`` or ``expected one of X, Y, Z`` for terminal names."""
-    names = set(expected)
+    names = set(expected) - {"STORM_NAME"}  # a kind of identifier
     words = []
     if {"IDENT", "INT", "LPAR"} <= names:
         names -= _EXPRESSION_START

@@ -266,7 +266,7 @@ class Semantics:
         self.given = dict(constants)
         self.fix_deadlocks = fix_deadlocks
         self.disabled_to_sink = disabled_to_sink
-        self.warnings: list[str] = []
+        self.warnings: list[str] = list(program.storm)
         self.kinds: dict[str, tuple[str, Pos]] = {}
         self.constant_decls = {c.name: c for c in program.constants}
         self.constant_values: dict[str, Code] = {}
@@ -394,9 +394,10 @@ class Semantics:
         p = self.program
         has_observables = bool(p.observable_variables or p.observables)
         if p.model_type == "pomdp" and not has_observables:
-            raise self.error("a pomdp must declare observables ('observables ... "
-                             "endobservables' or 'observable \"name\" = ...;'); PRISM refuses "
-                             "it without them", None)
+            self.warnings.append(f"{self.file}: a pomdp without observables ('observables ... "
+                                 "endobservables' or 'observable \"name\" = ...;'), which PRISM "
+                                 "refuses; read as Storm reads it, with one observation for "
+                                 "all states")
         if p.model_type != "pomdp" and has_observables:
             first = min([v.pos for v in p.observable_variables] + [o.pos for o in p.observables],
                         key=lambda q: (q.line, q.column))
@@ -437,7 +438,11 @@ class Semantics:
         if decl.value is None:
             code = self.given_value(name, typ, decl.pos)
         else:
-            code = self.compile(decl.value, Scope(constants_only=True, stack=stack + [name]))
+            scope = Scope(constants_only=True, stack=stack + [name])
+            code = self.compile(decl.value, scope)
+            if typ == "int":
+                code = self.storm_int(decl.value, code, scope,
+                                      f"the definition of constant '{name}'")
             if not _castable(code.type, typ):
                 raise self.error(f"type mismatch in the definition of constant '{name}': "
                                  f"expected {_ARTICLE[typ]} value, found {_ARTICLE[code.type]} "
@@ -457,6 +462,21 @@ class Semantics:
             return literal(text == "true", "bool")
         raise self.error(f"value '{text}' given for constant '{name}' is not {_ARTICLE[typ]}",
                          pos)
+
+    def storm_int(self, expr: Expr, code: Code, scope: "Scope", what: str) -> Code:
+        """A constant expression where an int is expected, read as Storm reads it if PRISM
+        refuses it only for a division: Storm's ``/`` of two ints is an int (C++'s quotient,
+        rounded towards zero), PRISM's is a double.  ``code`` is PRISM's reading."""
+        if code.type != "double" or scope.int_division:
+            return code
+        storm = self.compile(expr, replace(scope, int_division=True))
+        if storm.type != "int":
+            return code
+        self.warnings.append(
+            f"{self.file}:{expr.pos.line}:{expr.pos.column}: {what} divides integers with "
+            "'/', a double in PRISM, which refuses it here; read as Storm reads it, as an int "
+            f"(the quotient rounded towards zero: {storm.value})")
+        return storm
 
     # ---- formulas, labels and observables
 
@@ -600,7 +620,8 @@ class Semantics:
 
     def int_constant(self, expr: Expr, what: str) -> int:
         """The value of a constant int expression (for bounds and initial values)."""
-        code = self.compile(expr, Scope(constants_only=True))
+        scope = Scope(constants_only=True)
+        code = self.storm_int(expr, self.compile(expr, scope), scope, what)
         if code.type != "int":
             raise self.error(f"{what} must be an int, found {_ARTICLE[code.type]} expression",
                              expr.pos)
@@ -856,6 +877,8 @@ class Semantics:
         if op in ("<", "<=", ">", ">="):
             return _comparison(op, a, b)
         typ = arithmetic_type(op, a.type, b.type)
+        if op == "/" and scope.int_division and a.type == b.type == "int":
+            return self.storm_quotient(e, a, b)
         if a.const and b.const:
             try:
                 return literal(ARITHMETIC[op](a.value, b.value), typ)
@@ -867,6 +890,14 @@ class Semantics:
             return Code(f"_div({a.src}, {b.src})", typ, _P_ATOM)
         prec = _P_MUL if op == "*" else _P_ADD
         return Code(f"{_wrap(a, prec)} {op} {_wrap(b, prec + 1)}", typ, prec)
+
+    def storm_quotient(self, e: Binary, a: Code, b: Code) -> Code:
+        """Storm's ``a / b`` of two constant ints: an int, rounded towards zero."""
+        assert a.const and b.const, "only constant expressions divide as Storm does"
+        if b.value == 0:
+            raise self.error("division by zero in an integer division", e.pos)
+        quotient = abs(a.value) // abs(b.value)
+        return literal(quotient if (a.value < 0) == (b.value < 0) else -quotient, "int")
 
     def compile_ite(self, e: Ite, scope: "Scope") -> Code:
         c = self.compile(e.cond, scope)
@@ -924,11 +955,13 @@ class Semantics:
 @dataclass(frozen=True)
 class Scope:
     """Where an expression is compiled: only constants allowed (``stack``: the constants being
-    evaluated, for cycle detection), or label references allowed."""
+    evaluated, for cycle detection), or label references allowed; ``int_division``: ``/`` of
+    two ints is Storm's integer division."""
 
     constants_only: bool = False
     labels: bool = False
     stack: list[str] | None = None
+    int_division: bool = False
 
 
 def _a(kind: str) -> str:

@@ -36,6 +36,7 @@ class SymbolicModel:
     and labels (InputError, with the expression's position, when it is not one);
     ``check(expr, kind, wrong)`` raises the explicit engine's InputError unless ``expr`` is a
     well-formed expression of type ``kind`` ("bool", "int"; ``wrong`` says what was expected).
+    ``warnings`` are those of the build, for the command line to print.
     """
 
     enc: Encoding
@@ -51,6 +52,7 @@ class SymbolicModel:
     name_of: Callable[[StateCode], str]
     evaluate: Callable[[Expr], Bdd] | None = None
     check: Callable[[Expr, str, str], None] | None = None
+    warnings: tuple[str, ...] = ()
 
     @property
     def num_actions(self) -> int:

@@ -33,7 +33,6 @@ from ``frontend/prism_semantics.py``):
 from __future__ import annotations
 
 import operator
-import sys
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from functools import partial
@@ -101,7 +100,7 @@ def encode_prism(program: Program, constants: Mapping[str, str] = {},  # noqa: B
 
     ``constants``, ``fix_deadlocks`` and ``disabled_to_sink`` are those of
     :func:`explicit.prism_build.build_explicit` (``--const``, ``--no-fix-deadlocks``,
-    ``--disabled-to-sink``); its warnings go to stderr as the command line prints them.
+    ``--disabled-to-sink``); its warnings are the model's ``warnings``.
     ``file`` is the source that errors of the model's ``evaluate`` cite (a property).
     ``max_nodes`` stops the build (:class:`NodeLimitReached`) when the manager holds more
     nodes; ``max_values`` bounds the distinct values of one expression.
@@ -375,8 +374,6 @@ class _Encoder:
             trans |= enc.eq("a", a) & relations[key] & reach
         observations, observation = self.observations(reach, actions, keys, relations)
         labels = self.label_sets(reach, initial, deadlocks)
-        for warning in sem.warnings:
-            print(f"almostsure: warning: {warning}", file=sys.stderr)
         return SymbolicModel(
             enc=enc, name=PurePath(sem.file).stem or sem.file, actions=actions,
             state=self.state, states=reach, initial=initial, trans=trans,
@@ -384,7 +381,8 @@ class _Encoder:
             name_of=partial(_name_of, sem, self.variables),
             evaluate=partial(_evaluate, sem, enc, self.variables, labels, reach, file,
                              self.evaluator.max_values),
-            check=partial(_check, sem, self.variables, labels, file))
+            check=partial(_check, sem, self.variables, labels, file),
+            warnings=tuple(sem.warnings))
 
     def explore(self, initial: Bdd, relations: Mapping[tuple[int, int], Bdd],
                 checks: list[_Check], enabled: Bdd) -> Bdd:

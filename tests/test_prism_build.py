@@ -82,6 +82,8 @@ EXPECTED: dict[tuple[str, str], tuple[int, int, int, int, int]] = {
     ("storm-testfiles-pomdp/refuel.prism", "N=5"): (126, 325, 547, 39, 2),
     ("storm-testfiles-pomdp/simple.prism", "slippery=0.4"): (7, 9, 17, 3, 2),
     ("storm-testfiles-pomdp/simple2.prism", ""): (3, 5, 6, 2, 0),
+    # No observables: PRISM refuses it, Storm (and we, with a warning) give it one observation.
+    ("storm-testfiles-pomdp/globalvars.prism", ""): (3, 6, 6, 1, 0),
 }
 
 # Files that PRISM's rules refuse, with our message (after "<path>:").
@@ -102,9 +104,6 @@ REFUSED: dict[tuple[str, str], str] = {
         "r2lastobs=false, r3taken=false, r3lastobs=false, atend=true) but enable different "
         "actions: finished vs finished, r2sample, r3sample, r3sense (PRISM requires the same "
         "actions; the disabled-to-sink option keeps such models)",
-    ("storm-testfiles-pomdp/globalvars.prism", ""):
-        " a pomdp must declare observables ('observables ... endobservables' or 'observable "
-        "\"name\" = ...;'); PRISM refuses it without them",
 }
 # The second (larger) CAV'21 instances: only in the slow run (-m slow), here and in
 # tests/test_prism_storm.py; the first instance of each file is in the default run.
@@ -115,6 +114,59 @@ LARGER = {("gridstorm-cav21/avoid.nm", "N=7,RADIUS=4"),
           ("gridstorm-cav21/rocks2.nm", "N=6")}
 FOLDERS = ("prism-examples-pomdps", "prism-tests-pomdps", "storm-testfiles-pomdp",
            "gridstorm-cav21")
+
+
+# A drone model naming its radius R (a PRISM keyword that Storm accepts as a name), a rover
+# model with untyped constants defined by integer division (an int in Storm, a double that
+# PRISM refuses) and a label without quotes.  Storm's builder evaluates a constant's definition
+# where the constant is used, in doubles: a quotient that is not whole (-7/2) is -3 in bounds,
+# initial values and assignments (Storm's evaluate_as_int) but -3.5 in a guard; we read it as
+# -3 everywhere, and the warning gives that value.
+DRONE = """pomdp
+observables x endobservables
+const int R;
+const int N = 4;
+module drone
+  x : [0..N] init 0;
+  F : bool init false;
+  [go] x < N -> 0.5:(x'=min(x+R, N)) + 0.5:(F'=true);
+  [back] x = N -> (x'=0);
+endmodule
+label goal = x=N & F;
+"""
+ROVER = """pomdp
+observables x endobservables
+observable "atrock" = x = r1x;
+const int N;
+const r1x = N/2;
+const shift = -7/2;
+module rover
+  x : [0..N] init 0;
+  y : [0..N/2] init 0;
+  [east] x < N -> 0.5:(x'=x+1) + 0.5:(y'=min(y+1, r1x));
+  [west] x > 0 -> (x'=x-1);
+endmodule
+label "goal" = x = N;
+"""
+STORM_DIALECT = {
+    "drone": (DRONE, "R=2", [
+        "3:11: 'R' is a PRISM keyword, which PRISM refuses as a name; read as Storm reads it, "
+        "as a name",
+        "7:3: 'F' is a PRISM keyword, which PRISM refuses as a name; read as Storm reads it, "
+        "as a name",
+        "11:7: label name 'goal' without quotes, which PRISM refuses; read as Storm reads it, "
+        'as "goal"']),
+    "rover": (ROVER, "N=6", [
+        "5:13: the definition of constant 'r1x' divides integers with '/', a double in PRISM, "
+        "which refuses it here; read as Storm reads it, as an int (the quotient rounded "
+        "towards zero: 3)",
+        "6:15: the definition of constant 'shift' divides integers with '/', a double in "
+        "PRISM, which refuses it here; read as Storm reads it, as an int (the quotient rounded "
+        "towards zero: -3)",
+        "9:11: the upper bound of variable 'y' divides integers with '/', a double in PRISM, "
+        "which refuses it here; read as Storm reads it, as an int (the quotient rounded "
+        "towards zero: 3)"]),
+}
 
 
 def build(text: str, constants: str = "", **options) -> BuildResult:
@@ -571,9 +623,12 @@ def test_renaming_errors(tail: str, expected: str) -> None:
 def test_pomdp_without_observables() -> None:
     text = BASE.replace("observables o endobservables\n", "").replace(
         'observable "far" = x > 1;\n', "")
-    assert error_of(text, "N=3") == (
-        "m.prism: a pomdp must declare observables ('observables ... endobservables' or "
-        "'observable \"name\" = ...;'); PRISM refuses it without them")
+    result = build(text, "N=3", disabled_to_sink=True)
+    assert len(result.model.observations) == 1
+    assert result.warnings == (
+        "m.prism: a pomdp without observables ('observables ... endobservables' or "
+        "'observable \"name\" = ...;'), which PRISM refuses; read as Storm reads it, with one "
+        "observation for all states",)
 
 
 @pytest.mark.parametrize(("text", "expected"), [
@@ -636,3 +691,9 @@ def test_mutated_file_builds_or_raises_input_error(external_models: Path,
         assert err.file == "maze.prism" and err.message
         return
     assert result.model.num_states >= 1
+
+
+@pytest.mark.parametrize("name", sorted(STORM_DIALECT))
+def test_storm_dialect_warns(name: str) -> None:
+    text, constants, warnings = STORM_DIALECT[name]
+    assert build(text, constants).warnings == tuple(f"m.prism:{w}" for w in warnings)

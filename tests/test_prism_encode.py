@@ -15,7 +15,7 @@ from frontend.prism_ast import LabelRef, Pos
 from frontend.prism_parser import parse_program, read_program
 from symbolic.model import SymbolicModel
 from symbolic.prism_encode import NodeLimitReached, encode_prism
-from test_prism_build import (BASE, EXPECTED, LARGER, REFUSED, SYNC, TINY,
+from test_prism_build import (BASE, EXPECTED, LARGER, REFUSED, STORM_DIALECT, SYNC, TINY,
                               test_error_message)
 
 DECODE_LIMIT = 5000
@@ -125,14 +125,14 @@ def test_observations_in_first_seen_order() -> None:
     assert encode(TINY).observations == ("o=0", "o=1")
 
 
-def test_deadlock_warning(capsys: pytest.CaptureFixture[str]) -> None:
+def test_deadlock_warning() -> None:
     text = TINY.replace("[go] s=2 -> true;\n", "").replace("[stay] s>0", "[stay] s=1") \
         .replace("observables o", "observables s, o")
     m = encode(text)
     assert m.actions == ("[]", "go", "stay", "[deadlock]")
     assert names(m, m.labels["deadlock"]) == {"s=2, o=1"}
-    assert capsys.readouterr().err == ("almostsure: warning: 1 deadlock state got a self-loop "
-                                       "(--no-fix-deadlocks makes this an error)\n")
+    assert m.warnings == ("1 deadlock state got a self-loop (--no-fix-deadlocks makes this an "
+                          "error)",)
 
 
 def test_disabled_to_sink_keeps_inconsistent_observations() -> None:
@@ -217,3 +217,12 @@ def test_a_billion_states() -> None:
     assert m.count(m.states) == 10**9
     assert m.actions == ("[]", "[]#2", "[]#3", "[]#4", "[]#5", "[]#6", "[]#7", "[]#8", "[]#9")
     assert m.observations == tuple(f"x={v}" for v in range(10))
+
+
+@pytest.mark.parametrize("name", sorted(STORM_DIALECT))
+def test_storm_dialect(name: str) -> None:
+    text, constants, _ = STORM_DIALECT[name]
+    m = encode(text, constants)
+    result = build_explicit(parse_program(text, "m.prism"), parse_constants(constants))
+    assert_same(m, result)
+    assert m.warnings == result.warnings

@@ -269,8 +269,7 @@ def test_read_program_missing_file(tmp_path: Path) -> None:
     ("(x'=x+1)", "0.5:(x'=x+1) + (x'=0)", "5:30: expected an expression, found 'x''"),
     ("module m", "module init", "3:8: expected an identifier, found 'init' (a reserved "
      "keyword)"),
-    ("x : [", "F : [", "4:3: 'F' is a reserved PRISM keyword, expected one of '=', '[', "
-     "'endmodule', an identifier"),
+    ("x : [", "clock : [", "4:3: clock variables (PTAs) are not supported"),
     ("(x'=x+1)", "(x'=x+1)&(x'=0)", "5:23: variable 'x' is assigned twice in one update (first "
      "at line 5, column 14)"),
     ("init 0;", "init 99999999999;", "4:19: integer literal '99999999999' is too large, "
@@ -318,7 +317,7 @@ def test_error_message(old: str, new: str, expected: str) -> None:
     ("const float c = 1;\n", "7:7: unsupported constant type 'float', expected int, double or "
      "bool (or no type, which means int)"),
     ("player p1 m endplayer\n", "7:1: 'player ... endplayer' (PRISM-games) is not supported"),
-    ("label goal = x=2;\n", "7:7: expected a quoted name (\"...\"), found 'goal'"),
+    ("label = x=2;\n", "7:7: expected a quoted name (\"...\") or an identifier, found '='"),
     ('label "my goal" = x=2;\n', "7:7: invalid quoted name '\"my goal\"', expected an "
      "identifier in double quotes"),
     ('label "init" = x=2;\n', "7:7: invalid quoted name '\"init\"', expected an identifier in "

@@ -9,8 +9,8 @@ also compare probability sums to 1 exactly, which refuses 15 updates of probabil
 
 Where Storm and we differ, a test below states the difference exactly:
 
-* ``globalvars.prism`` declares no observables: PRISM (and we) refuse it, Storm builds it with
-  a single observation.
+* ``globalvars.prism`` declares no observables: PRISM refuses it, Storm (and we, with a
+  warning) build it with a single observation.
 * ``crypt5.prism`` sets ``guess'=4`` for ``guess : [0..3]``: PRISM, we and Storm with
   exploration checks refuse it; without the checks Storm builds 5013 states, storing the value
   in too few bits.
@@ -37,7 +37,7 @@ from explicit.prism_build import build_explicit, parse_constants
 from frontend.errors import InputError
 from frontend.ir import ExplicitModel
 from frontend.prism_parser import parse_program, read_program
-from test_prism_build import EXPECTED, LARGER, REFUSED, SYNC
+from test_prism_build import EXPECTED, LARGER, REFUSED, ROVER, STORM_DIALECT, SYNC
 
 stormpy = pytest.importorskip("stormpy")
 
@@ -221,15 +221,6 @@ def test_storm_refuses_avoid_as_is(external_models: Path) -> None:
                     valuations=False)
 
 
-def test_globalvars_storm_builds_one_observation(external_models: Path) -> None:
-    path = external_models / "storm-testfiles-pomdp" / "globalvars.prism"
-    with pytest.raises(InputError):
-        build_explicit(read_program(path))
-    storm = storm_build(path)
-    assert (storm.nr_states, storm.nr_choices, storm.nr_transitions, storm.nr_observations) == (
-        3, 6, 6, 1)
-
-
 def test_crypt5_out_of_range_in_storm_too(external_models: Path) -> None:
     path = external_models / "prism-examples-pomdps" / "crypt" / "crypt5.prism"
     with pytest.raises(InputError, match="value 4 of variable 'guess' is out of its range"):
@@ -296,3 +287,24 @@ def test_dtmc_probabilities(tmp_path: Path) -> None:
                                    state[0, True]: 1 / 12, state[1, False]: 1 / 3,
                                    state[2, False]: 1 / 12, state[2, True]: 1 / 12,
                                    state[3, False]: 1 / 9})
+
+
+# ---- Storm's dialect where it is more permissive than PRISM's ---------------------------------
+
+@pytest.mark.parametrize("name", sorted(STORM_DIALECT))
+def test_storm_dialect_is_storms_model(tmp_path: Path, name: str) -> None:
+    text, constants, warnings = STORM_DIALECT[name]
+    path = tmp_path / f"{name}.prism"
+    path.write_text(text, encoding="utf-8")
+    result = build_explicit(read_program(path), parse_constants(constants))
+    assert result.warnings == tuple(f"{path}:{warning}" for warning in warnings)
+    compare(result.model, storm_build(path, constants), detailed=True)
+
+
+def test_storm_truncates_constant_quotients(tmp_path: Path) -> None:
+    path = tmp_path / "rover.prism"
+    path.write_text(ROVER, encoding="utf-8")
+    program = storm_program(path, "N=5")
+    storm = {c.name: c.definition.evaluate_as_int() for c in program.constants}
+    ours = build_explicit(read_program(path), {"N": "5"}).constants
+    assert storm == ours == {"N": 5, "r1x": 2, "shift": -3}
