@@ -31,6 +31,7 @@ from symbolic.backend import counting_nodes
 from symbolic.cobuchi import normalised
 from symbolic.supports import LAYOUTS
 
+from .batch import check_each, properties_to_check
 from .controller_dot import controller_to_dot
 from .controller_json import read_controller, write_atomically, write_controller
 from .errors import InputError
@@ -56,6 +57,8 @@ def _parser() -> argparse.ArgumentParser:
                            description="Decide whether a finite-memory controller wins the "
                                        "objective with probability 1.")
     add_model_arguments(check)
+    check.add_argument("props_file", nargs="?", metavar="FILE.props",
+                       help="a properties file (as --props; PRISM's 'prism MODEL PROPS')")
     check.add_argument("--method", choices=METHODS, default="auto",
                        help="auto (default): fast path for reachability/Buchi objectives when "
                             "it applies; general: always the full pipeline; reach, buchi: force "
@@ -134,6 +137,9 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 def _check(args: argparse.Namespace) -> int:
+    runs = properties_to_check(args)
+    if runs is not None:
+        return check_each(runs, _check, args.json, (InputError, NotApplicable))
     start = time.perf_counter()
     _check_engine_options(args)
     display = ProgressDisplay(enabled=not args.quiet and not args.json)

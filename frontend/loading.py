@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import argparse
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -34,8 +34,8 @@ from .pps import read_pps
 from .prism_ast import Expr
 from .prism_parser import read_program
 from .prism_semantics import model_formulas
-from .props import Atom, Formula, Property, parse_ltl, parse_property, read_properties, \
-    select_property, show
+from .props import Atom, Formula, Property, parse_ltl, parse_property, probability_reading, \
+    read_properties, select_property, show
 from .spot_backend import spot_translate
 from .textfile import listing
 
@@ -81,10 +81,12 @@ def add_model_arguments(parser: argparse.ArgumentParser) -> None:
                                      "(.pomdp), Storm's DRN (.drn), or the PPS format of the "
                                      "ICRA 2015 tool")
     group = parser.add_argument_group("model and objective")
-    group.add_argument("--const", action="append", default=[], metavar="N=4,M=2",
-                       help="values of the model's undefined constants")
-    group.add_argument("--prop", metavar="PROPERTY",
-                       help="the property, e.g. 'Pmax=? [\"notbad\" U \"goal\"]'")
+    group.add_argument("--const", "-const", "--constants", action="append", default=[],
+                       metavar="N=4,M=2", help="values of the model's undefined constants "
+                                               "(-const as in PRISM, --constants as in Storm)")
+    group.add_argument("--prop", metavar="PROPERTY", action="append",
+                       help="the property, e.g. 'Pmax=? [\"notbad\" U \"goal\"]' (check: "
+                            "repeat it to check several)")
     group.add_argument("--props", metavar="FILE.props", help="a PRISM properties file")
     group.add_argument("--property", metavar="NAME_OR_INDEX",
                        help="which property of --props (its name, or its 1-based index; "
@@ -184,13 +186,14 @@ def _objective(model: ExplicitModel, args: argparse.Namespace, info: dict[str, A
     if args.ltl is not None or args.hoa is not None:
         only_one_objective(args, "ltl" if args.ltl is not None else "hoa")
         return _automaton_objective(model, args, info, constants, expand)
-    prop = selected_property(args)
+    prop, reading = selected_question(args)
     sat = lambda expr: states_satisfying(model, expand(expr), constants, prop.file)  # noqa: E731
     objective = classify(prop, sat)
     if objective is None:
         return _ltl_objective(model, prop.path, args.ltl_backend, prop.file, info, constants,
                               expand)
-    return _with_objective(model, objective, prop.text, info)
+    loaded = _with_objective(model, objective, prop.text, dict(info, **reading))
+    return replace(loaded, describe=loaded.describe + tuple(reading.items()))
 
 
 def only_one_objective(args: argparse.Namespace, chosen: str) -> None:
@@ -293,11 +296,21 @@ def _with_objective(model: ExplicitModel, objective: Objective, text: str,
                   (("objective", f"{text} [{objective.kind}]"),))
 
 
+def selected_question(args: argparse.Namespace) -> tuple[Property, dict[str, str]]:
+    """The property the options select, as the probability-1 question it asks (a reward
+    property as its P reading), and ``{"reading": text}`` when it was read so."""
+    prop, reading = probability_reading(selected_property(args))
+    return prop, {} if reading is None else {"reading": reading}
+
+
 def selected_property(args: argparse.Namespace) -> Property:
     if args.prop is not None and args.props is not None:
         raise InputError("give either --prop or --props, not both", args.file)
     if args.prop is not None:
-        return parse_property(args.prop)
+        if len(args.prop) > 1:
+            raise InputError(f"{len(args.prop)} properties given with --prop: almostsure check "
+                             "checks them all, this command needs one", args.file)
+        return parse_property(args.prop[0])
     if args.props is None:
         raise InputError("a PRISM model needs a property: --prop 'Pmax=? [F \"goal\"]' or "
                          "--props FILE.props [--property NAME_OR_INDEX]", args.file)

@@ -31,7 +31,7 @@ from .automata.zielonka import to_parity
 from .errors import InputError, print_warnings
 from .ir import Automaton
 from .loading import (automaton_labels, only_one_objective, option_expression, printed_warnings,
-                      selected_property)
+                      selected_question)
 from .ltl.translate import atom_expressions, atoms, translate
 from .prism_parser import read_program
 from .prism_semantics import model_formulas
@@ -61,7 +61,7 @@ def load_symbolic(args: argparse.Namespace) -> SymbolicLoaded:
     given = [name for name in ("parity", "ltl", "hoa") if getattr(args, name) is not None]
     if given:
         only_one_objective(args, given[0])
-    prop = None if given else selected_property(args)
+    prop, reading = (None, {}) if given else selected_question(args)
     source = {"parity": "--parity", "ltl": "--ltl", "hoa": args.hoa}.get(
         given[0] if given else "", prop.file if prop else "")
     constants: dict[str, str] = {}
@@ -91,8 +91,9 @@ def load_symbolic(args: argparse.Namespace) -> SymbolicLoaded:
     false = model.enc.bdd.false
     pomdp = apply_objective(model, objective.kind, StateSet.bdd_of(objective.target, false),
                             StateSet.bdd_of(objective.avoid, false))
-    return SymbolicLoaded(pomdp, model.name, dict(info, objective=objective.kind),
-                          (("objective", f"{prop.text} [{objective.kind}]"),))
+    return SymbolicLoaded(pomdp, model.name, dict(info, objective=objective.kind, **reading),
+                          (("objective", f"{prop.text} [{objective.kind}]"),
+                           *reading.items()))
 
 
 def _choices(model: SymbolicModel) -> int:

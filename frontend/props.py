@@ -53,7 +53,7 @@ state formulas, ``xor`` is the PRISM expression ``!(l <=> r)``.
 from __future__ import annotations
 
 import os
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any, ClassVar, Sequence, Union
 
 from lark import Lark, Token, Transformer, v_args
@@ -409,6 +409,65 @@ def select_property(props: Sequence[Property], name_or_index: str, file: str) ->
     listing = "; ".join(f"{i} {_one_line(p.text)}" for i, p in enumerate(props, start=1))
     count = f"{len(props)} propert{'y' if len(props) == 1 else 'ies'}"
     raise InputError(f"no {wanted}; the file has {count}: {listing}", file)
+
+
+def probability_reading(prop: Property) -> tuple[Property, str | None]:
+    """``prop`` as the probability-1 question this tool decides, with the reading to print
+    (None for a P property, returned as it is).
+
+    ``Rmin=? [F φ]`` (any reward structure, ``R{"r"}min``) is finite exactly when some
+    controller reaches φ almost surely, and finite memory suffices for that: it is read as
+    ``Pmax>=1 [F φ]``.  ``Rmax=? [F φ]`` is read the same way, saying that it is finite only
+    when every controller reaches φ.  Every other reward property is an InputError at its
+    position, naming the P property that decides its finiteness where there is one.
+    """
+    if prop.kind != "R":
+        return prop, None
+    path = prop.path
+    other = _reward_only_path(path)
+    if other is not None:
+        raise _refusal(prop, f"{other} rewards have no probability-1 reading; almostsure reads "
+                             "Rmin=? [F φ] and Rmax=? [F φ] (as Pmax>=1 [F φ])")
+    if not (isinstance(path, Eventually) and isinstance(path.operand, (Atom, BoolConst))):
+        raise _refusal(prop, "almostsure reads reward properties Rmin=? [F φ] and Rmax=? [F φ] "
+                             "with a state formula φ (as Pmax>=1 [F φ]); this path formula has "
+                             "no probability-1 reading")
+    target = show(path.operand)
+    equivalent = f"Pmax>=1 [F {target}]"
+    if prop.bound != ("=?",):
+        relation, value = prop.bound
+        raise _refusal(prop, f"the reward bound {relation}{value:g} asks for a number, which "
+                             "almostsure does not compute; whether the expected reward can be "
+                             f"finite is {equivalent}")
+    if prop.operator is None:
+        raise _refusal(prop, "R=? needs min or max in a POMDP (as in PRISM and Storm); "
+                             f"Rmin=? [F {target}] is read as {equivalent}")
+    if prop.operator == "min":
+        reading = (f"{equivalent}: the minimal expected reward is finite iff some controller "
+                   f"reaches {target} almost surely")
+    else:
+        reading = (f"{equivalent}: some controller reaches {target} almost surely, so its "
+                   "expected reward is finite (Rmax=? itself is finite only if every "
+                   "controller does)")
+    return replace(prop, kind="P", operator="max", bound=(">=", 1.0)), reading
+
+
+_REWARD_ONLY = {"C": "cumulative", "I": "instantaneous", "S": "long-run average"}
+
+
+def _reward_only_path(path: Formula | None) -> str | None:
+    """The kind of a reward-only path formula (PRISM's ``C``, ``C<=k``, ``I=k``, ``S``, which
+    this parser reads as atoms over names C, I, S), or None."""
+    expr = path.expr if isinstance(path, Atom) else None
+    if isinstance(expr, Binary) and expr.op in ("<=", "=") and isinstance(expr.left, Name):
+        expr = expr.left
+    if isinstance(expr, Name) and expr.name in _REWARD_ONLY:
+        return _REWARD_ONLY[expr.name]
+    return None
+
+
+def _refusal(prop: Property, message: str) -> InputError:
+    return InputError(message, prop.file, prop.pos.line, prop.pos.column)
 
 
 def _one_line(text: str) -> str:

@@ -350,13 +350,11 @@ CASES: dict[str, Case] = {
         "{file}:1:1: the probability bound >=0.5 is not supported; almostsure decides whether "
         "some controller wins with probability 1 (use Pmax=? or P>=1)"),
     "props_reward.props": Case(
-        "{file}:1:1: reward properties (R operator) are not supported; almostsure decides "
-        "probability-1 objectives (use P)"),
+        '{file}:1:1: R=? needs min or max in a POMDP (as in PRISM and Storm); Rmin=? '
+        '[F "delivery"] is read as Pmax>=1 [F "delivery"]'),
     "props_syntax_error.props": Case(
         "{file}:1:22: expected '!=', '&', '*', '+', '-', '/', '<', '<=', '<=>', '=', '=>', "
         "'>', '>=', '?', 'R', 'U', 'W', ']' or '|', found end of input"),
-    "props_two_properties.props": Case(
-        '{file}: 2 properties in the file: choose one with --property NAME_OR_INDEX'),
     "props_type_error.props": Case(
         '{file}:1:12: a state formula must be Boolean, but (s + 1) is int'),
     "props_unbalanced_bracket.props": Case("{file}:1:24: expected ')', found ']'"),

@@ -77,9 +77,11 @@ def test_props_file_selection(corridor: Path, tmp_path: Path, capsys) -> None:
     code, result = check(capsys, str(corridor), "--const", "N=2", "--props", str(props),
                          "--property", "2")
     assert (code, result["objective"]) == (EXIT_NOT_WINNING, "safety")
-    assert main(["check", str(corridor), "--const", "N=3", "--props", str(props)]) == EXIT_ERROR
-    assert capsys.readouterr().err == (f"almostsure: error: {props}: 2 properties in the file: "
-                                       f"choose one with --property NAME_OR_INDEX\n")
+    # Without --property: both, in one table (tests/test_props_batch.py has the details).
+    assert main(["check", str(corridor), "--const", "N=3", "--props", str(props)]) == \
+        EXIT_WINNING
+    assert [line.split()[1] for line in capsys.readouterr().out.splitlines()] == [
+        "name", "reach", "stay_off_walls"]
 
 
 def test_ltl_objectives_on_prism(corridor: Path, capsys) -> None:

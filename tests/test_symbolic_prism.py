@@ -356,8 +356,8 @@ REFUSED_OBJECTIVES = {
                "<--prop>:1:1: filter(...) properties are not supported; almostsure answers for "
                "the initial state (give the P operator alone)"),
     "reward": (("--prop", 'R=? [ F "delivery" ]'),
-               "<--prop>:1:1: reward properties (R operator) are not supported; almostsure "
-               "decides probability-1 objectives (use P)"),
+               '<--prop>:1:1: R=? needs min or max in a POMDP (as in PRISM and Storm); Rmin=? '
+               '[F "delivery"] is read as Pmax>=1 [F "delivery"]'),
     "bound": (("--prop", 'P>=0.5 [ F "delivery" ]'),
               f"<--prop>:1:1: the probability bound >=0.5 is not supported; {PROPERTY_ONLY} "
               "with probability 1 (use Pmax=? or P>=1)"),
