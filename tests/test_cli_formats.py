@@ -191,7 +191,8 @@ def test_translate_prints_hoa_that_reads_back(capsys) -> None:
     assert main(["translate", '!"c" U "a"']) == EXIT_WINNING
     text = capsys.readouterr().out
     ours = to_parity(parse_hoa(text))
-    assert are_equivalent(ours, translate(parse_ltl('!"c" U "a"')))
+    assert 'AP: 2 "c" "a"' in text.splitlines()  # the labels "c" and "a" are propositions c, a
+    assert are_equivalent(ours, translate(parse_ltl("!c U a")))
     assert main(["translate", 'G "a" & F "b"', "--stats"]) == EXIT_WINNING
     lines = capsys.readouterr().out.splitlines()
     assert lines[0] == 'formula:    (G ("a" & (F "b")))'

@@ -20,7 +20,7 @@ from hypothesis import strategies as st
 
 from frontend.automata.emerson_lei import all_letters
 from frontend.automata.graph import strongly_connected_components
-from frontend.automata.hoa import read_hoa, write_hoa
+from frontend.automata.hoa import parse_hoa, read_hoa, write_hoa
 from frontend.automata.zielonka import to_parity
 from frontend.errors import InputError
 from frontend.ir import Automaton
@@ -540,14 +540,14 @@ def test_seed_objectives_equal_spot_golden_files(name: str, external_models: Pat
         assert_equivalent(ours, golden, formula)
 
 
-def _from_spot(spot, f) -> Formula:
-    """A Spot formula as an LTL tree of frontend.props (APs as PRISM names)."""
+def _from_spot(spot, f, labels: bool = False) -> Formula:
+    """A Spot formula as an LTL tree of frontend.props (APs as PRISM names, or labels)."""
     kind = f.kind()
-    children = [_from_spot(spot, child) for child in f]
+    children = [_from_spot(spot, child, labels) for child in f]
     if kind in (spot.op_tt, spot.op_ff):
         return BoolConst(kind == spot.op_tt, POS)
     if kind == spot.op_ap:
-        return Atom(Name(f.ap_name(), POS))
+        return Atom(LabelRef(f.ap_name(), POS) if labels else Name(f.ap_name(), POS))
     unary = {spot.op_Not: Not, spot.op_X: Next, spot.op_F: Eventually, spot.op_G: Globally}
     if kind in unary:
         return unary[kind](children[0], POS)
@@ -629,3 +629,33 @@ def test_seed_objectives_against_spot(name: str) -> None:
     assert ours.num_states <= theirs.num_states + 1
     assert theirs.num_states == SEED[name][2]
     assert_equivalent(ours, theirs, parse_ltl(text))
+
+
+def test_hoa_exchange_with_spot() -> None:
+    """Our HOA read by Spot, and Spot's HOA read by us, on 200 random formulas: ours over the
+    labels "p0", "p1", "p2" (named p0, p1, p2 in the HOA) equivalent to the formula by Spot's
+    check; Spot's read by us equal in language to our own translation (and, written back,
+    equivalent by Spot's check)."""
+    spot = pytest.importorskip("spot")
+    labelled = all_letters(('"p0"', '"p1"', '"p2"'))
+    for text in _randltl(spot, 200, seed=16, size=12):
+        ours = translate(_from_spot(spot, spot.formula(text), labels=True), labelled)
+        hoa = write_hoa(ours, text)
+        assert '\\"' not in hoa.split("--BODY--")[0].split("\n", 2)[2], text
+        assert spot.are_equivalent(spot.automaton(hoa), spot.formula(text)), text
+        theirs = spot.translate(spot.formula(text), "deterministic", "parity min even",
+                                "complete").to_str("hoa")
+        el = parse_hoa(theirs, "<spot>")
+        back = to_parity(el, all_letters(el.aps))
+        assert spot.are_equivalent(spot.automaton(write_hoa(back)), spot.formula(text)), text
+        formula = _from_spot(spot, spot.formula(text))
+        if set(el.aps) == set(atoms(formula)):  # Spot keeps every proposition
+            assert_equivalent(translate(formula, all_letters(el.aps)), back, formula)
+
+
+def test_hoa_names_expression_atoms() -> None:
+    formula = parse_ltl('(G F (x = 1)) & (F "p0") & (F p1) & (G (y > 2))')
+    hoa = write_hoa(translate(formula))
+    assert hoa.splitlines()[3:7] == [
+        'AP: 4 "p2" "p0" "p1" "p3"', "/* p2 = (x = 1) */", "/* p3 = (y > 2) */",
+        "acc-name: parity min even 2"]

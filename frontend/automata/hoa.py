@@ -43,7 +43,11 @@ With no ``States:``, the states are 0 .. the largest number used.  Errors are
 **Writer.**  :func:`write_hoa` prints a min-even parity :class:`~frontend.ir.Automaton` as
 HOA v1 with ``acc-name: parity min even k``, one set per edge (its priority) and explicit
 labels: the letters of a state that go to the same (target, priority) are joined into a
-small DNF over AP numbers (prime implicants, then a greedy cover).
+small DNF over AP numbers (prime implicants, then a greedy cover).  Atomic propositions are
+named as Spot and PRISM name them (:func:`hoa_ap_names`): a name stays itself, a PRISM label
+``"a"`` is the proposition ``a``, and any other atom (a Boolean expression such as
+``(x = 3)``) gets a fresh name ``p0``, ``p1``, ... with the mapping in a comment of the header
+(``/* p0 = (x = 3) */``).
 """
 
 from __future__ import annotations
@@ -899,11 +903,15 @@ def write_hoa(a: Automaton, name: str = "") -> str:
     priorities = a.priorities()
     count = max(priorities) + 1 if priorities else 0
     complete = len(set(masks)) == 1 << nvars
+    names = hoa_ap_names(a.aps)
     lines = ["HOA: v1"]
     if name:
         lines.append(f"name: {_quote(name)}")
     lines += [f"States: {a.num_states}", f"Start: {a.initial}",
-              " ".join([f"AP: {nvars}"] + [_quote(ap) for ap in a.aps]),
+              " ".join([f"AP: {nvars}"] + [_quote(ap) for ap in names])]
+    lines += [f"/* {new} = {_comment(ap)} */" for ap, new in zip(a.aps, names)
+              if new != ap and new != _label_name(ap)]
+    lines += [
               f"acc-name: parity min even {count}",
               f"Acceptance: {count} {parity_condition(True, True, count)}",
               "properties: trans-labels explicit-labels trans-acc colored"
@@ -921,6 +929,33 @@ def write_hoa(a: Automaton, name: str = "") -> str:
             lines.append(f"[{_dnf(set(group), nvars)}] {target} {{{priority}}}")
     lines.append("--END--")
     return "\n".join(lines) + "\n"
+
+
+_HOA_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
+
+
+def hoa_ap_names(aps: tuple[str, ...]) -> list[str]:
+    """The HOA name of each atomic proposition: an identifier stays itself, a quoted PRISM
+    label ``"a"`` becomes ``a``, every other atom (and a label whose name is taken) the first
+    free ``p<k>``."""
+    wanted = [ap if _HOA_NAME.fullmatch(ap) else _label_name(ap) for ap in aps]
+    counts: dict[str | None, int] = {}
+    for name in wanted:
+        counts[name] = counts.get(name, 0) + 1
+    taken = {name for name in wanted if name is not None and counts[name] == 1}
+    fresh = (f"p{k}" for k in range(len(aps) + len(taken) + 1) if f"p{k}" not in taken)
+    return [name if name in taken else next(fresh) for name in wanted]
+
+
+def _label_name(ap: str) -> str | None:
+    """``a`` for the AP text ``"a"`` of a PRISM label, else None."""
+    inner = ap[1:-1] if len(ap) >= 2 and ap[0] == ap[-1] == '"' else ""
+    return inner if _HOA_NAME.fullmatch(inner) else None
+
+
+def _comment(text: str) -> str:
+    """``text`` made safe inside a HOA comment (which ends at the first ``*/``)."""
+    return text.replace("*/", "* /")
 
 
 def _quote(text: str) -> str:
