@@ -255,3 +255,34 @@ def _answer(kind: str, value: str) -> bool | None:
     if kind == "R":
         return all(math.isfinite(v) for v in numbers)
     return min(numbers) >= 1 - 1e-9
+
+
+# The properties files of models/prism, each with its models: the five objectives of
+# tests/test_case_studies.py (the same verdicts) and sequencing_weak; the others one property.
+MODEL_PROPS: dict[tuple[str, str], list[bool]] = {
+    ("mazeA", "maze"): [True] * 6,
+    ("mazeB", "maze"): [True] * 6,
+    ("mazeC", "maze"): [True, True, True, True, False, True],
+    ("hallway", "hallway"): [True] * 6,
+    ("hallway2", "hallway"): [True, False, True, True, True, True],
+    ("rocksample4_2_3", "rocksample"): [False],
+    ("unknown_grid4", "unknown_grid"): [True],
+    ("unknown_grid4_slip", "unknown_grid"): [False],
+}
+_SLOW_MODEL_PROPS = {"mazeA", "mazeB", "mazeC", "hallway", "hallway2"}
+
+
+def test_model_props_cover_every_file() -> None:
+    assert {props for _, props in MODEL_PROPS} == {p.stem for p in MODELS.glob("*.props")}
+
+
+@pytest.mark.parametrize(("model", "props"), [
+    pytest.param(m, p, marks=pytest.mark.slow) if m in _SLOW_MODEL_PROPS else (m, p)
+    for m, p in sorted(MODEL_PROPS)])
+def test_model_properties_file_whole(capsys, model: str, props: str) -> None:
+    status = main(["check", str(MODELS / f"{model}.prism"), str(MODELS / f"{props}.props"),
+                   "--json", "--quiet"])
+    rows = json.loads(capsys.readouterr().out)
+    rows = rows if isinstance(rows, list) else [rows]
+    assert [row["verdict"] for row in rows] == MODEL_PROPS[model, props]
+    assert status == (0 if all(MODEL_PROPS[model, props]) else 1)

@@ -432,3 +432,19 @@ def test_model_formula_of_the_wrong_type(tmp_path: Path) -> None:
     assert explicit == (2, None, "almostsure: error: <--prop>:1:12: a state formula must be "
                                  "Boolean, but (x + 1) is int\n")
     assert symbolic == explicit
+
+
+@pytest.mark.parametrize("engine", ["explicit", "symbolic"])
+def test_storm_dialect_warnings_printed_once(tmp_path: Path, capsys, engine: str) -> None:
+    """Each warning once per run: the symbolic engine's check builds the model again, and two
+    properties are two checks."""
+    text, constants, warnings = build_tests.STORM_DIALECT["drone"]
+    path = tmp_path / "drone.prism"
+    path.write_text(text, encoding="utf-8")
+    status = main(["check", str(path), "--const", constants, "--engine", engine, "--quiet",
+                   "--prop", 'Pmax=? [ F "goal" ]', "--prop", 'Pmax=? [ G !"goal" ]'])
+    captured = capsys.readouterr()
+    assert captured.err.splitlines() == [f"almostsure: warning: {path}:{w}" for w in warnings]
+    table = captured.out.splitlines()
+    assert [line.split("]")[1].split()[0] for line in table[1:]] == ["YES", "NO"]
+    assert status == 1
