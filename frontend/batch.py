@@ -1,5 +1,6 @@
 """Checking several properties in one run, as PRISM and Storm do: ``--props FILE`` without
-``--property``, ``--prop`` given more than once, or a properties file named after the model.
+``--property``, ``--prop`` given more than once, or a properties file named after the model
+(or with ``--prop FILE``, as Storm allows).
 
 :func:`properties_to_check` reads the options (first folding the positional properties file
 into ``--props``) and returns one set of options per property when there are several, in
@@ -18,6 +19,7 @@ import io
 import json
 import time
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any
 
 from .errors import InputError
@@ -31,11 +33,13 @@ _OUTPUTS = ("controller", "dot", "shield")
 
 def properties_to_check(args: argparse.Namespace) -> list[argparse.Namespace] | None:
     """The options of each property to check, or None when there is one (or none) and the
-    single-property run applies.  A properties file given after the model becomes
-    ``--props``."""
+    single-property run applies.  A properties file given after the model, or as the one
+    ``--prop`` (Storm's ``--prop FILE``), becomes ``--props``."""
     positional = getattr(args, "props_file", None)
+    if args.prop is not None and len(args.prop) == 1 and Path(args.prop[0]).is_file():
+        positional, args.prop = positional or args.prop[0], None
     if positional is not None:
-        if args.props is not None:
+        if args.props is not None and args.props != positional:
             raise InputError(f"two properties files: {positional} and --props {args.props}",
                              args.file)
         args.props, args.props_file = positional, None

@@ -133,15 +133,16 @@ def test_repeated_prop_and_storm_spellings(capsys) -> None:
     assert rows[0]["verdict"] == rows[1]["verdict"]
 
 
-def test_prism_spellings(capsys) -> None:
+def test_prism_and_storm_spellings(capsys) -> None:
     ext = Path(__file__).resolve().parents[1].parent / "shared" / "external-models"
     model = ext / "prism-tests-pomdps" / "network2.prism"
     if not model.exists():
         pytest.skip("shared/external-models not found next to the repository")
-    assert main(["check", str(model), str(model) + ".props", "-const", "K=2,T=3",
-                 "--json"]) == 0
-    rows = json.loads(capsys.readouterr().out)
-    assert [r["verdict"] for r in rows] == [True, True]
+    for spelling in ([str(model) + ".props", "-const", "K=2,T=3"],  # PRISM's
+                     ["--prop", str(model) + ".props", "--constants", "K=2,T=3"]):  # Storm's
+        assert main(["check", str(model), *spelling, "--json"]) == 0
+        rows = json.loads(capsys.readouterr().out)
+        assert [r["verdict"] for r in rows] == [True, True]
 
 
 def test_outputs_need_one_property(tmp_path: Path, capsys) -> None:
