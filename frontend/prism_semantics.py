@@ -117,6 +117,16 @@ def floor_of(x: float, pos: tuple[int, int]) -> int:
     return _rounded(x, math.floor, "floor", pos)
 
 
+def toward_zero(x: float, pos: tuple[int, int]) -> int:
+    """A double rounded towards zero, as Storm's builder stores an int expression that divides
+    (C++'s cast); infinite and NaN values are errors."""
+    try:
+        return math.trunc(x)
+    except (ValueError, OverflowError):
+        raise EvalError(f"the value {x} of an int expression that divides is not finite",
+                        pos) from None
+
+
 def ceil_of(x: float, pos: tuple[int, int]) -> int:
     return _rounded(x, math.ceil, "ceil", pos)
 
@@ -136,7 +146,7 @@ def logarithm(x: float, b: float) -> float:
 
 
 RUNTIME = {"_div": divide, "_mod": modulo, "_ipow": int_power, "_fpow": float_power,
-           "_floor": floor_of, "_ceil": ceil_of, "_log": logarithm, "_INF": math.inf,
+           "_floor": floor_of, "_ceil": ceil_of, "_trunc": toward_zero, "_log": logarithm, "_INF": math.inf,
            "_NAN": math.nan, "_EvalError": EvalError}
 
 
@@ -279,6 +289,7 @@ class Semantics:
         self.modules: list[ModuleDef] = []
         self.commands: list[Cmd] = []
         self.labels_order: list[str] = []
+        self.truncated: set[Assignment] = set()  # int updates that divide, read as Storm does
 
     # ---- the whole analysis
 
@@ -478,6 +489,40 @@ class Semantics:
             f"(the quotient rounded towards zero: {storm.value})")
         return storm
 
+    def divides_ints_only(self, e: Expr) -> bool:
+        """Whether ``e`` is a double only because it divides: no double literal, constant,
+        variable or formula, no ``log`` (Storm's type of it is then int)."""
+        if isinstance(e, Literal):
+            return not isinstance(e.value, float)
+        if isinstance(e, Name):
+            return self.compile(e, Scope()).type != "double"
+        if isinstance(e, Unary):
+            operands = [e.operand]
+        elif isinstance(e, Binary):
+            operands = [e.left, e.right]
+        elif isinstance(e, Ite):
+            operands = [e.cond, e.then, e.else_]
+        elif isinstance(e, Call):
+            operands = list(e.args) if e.func != "log" else [Literal(0.0, e.pos)]
+        else:
+            operands = []
+        return all(self.divides_ints_only(x) for x in operands)
+
+    def storm_truncation(self, a: Assignment, code: Code, what: str) -> Code:
+        """An int update whose expression divides ints, read as Storm's builder reads it: the
+        value computed in doubles, then rounded towards zero (PRISM refuses the double)."""
+        pos = (a.expr.pos.line, a.expr.pos.column)
+        self.truncated.add(a)
+        self.warnings.append(
+            f"{self.file}:{pos[0]}:{pos[1]}: {what} divides integers with '/', a double in "
+            "PRISM, which refuses it; read as Storm reads it, the value rounded towards zero")
+        if code.const:
+            try:
+                return literal(toward_zero(code.value, pos), "int")
+            except EvalError as err:
+                raise self.error(err.message, a.expr.pos) from None
+        return Code(f"_trunc({code.src}, {pos!r})", "int", _P_ATOM)
+
     # ---- formulas, labels and observables
 
     def check_formula_cycles(self) -> None:
@@ -670,6 +715,8 @@ class Semantics:
                 raise self.error(f"module '{m.name}' cannot modify variable '{var.name}' of "
                                  f"module '{self.modules[var.module].name}'", a.pos)
             code = self.compile(a.expr, Scope())
+            if var.type == "int" and code.type == "double" and self.divides_ints_only(a.expr):
+                code = self.storm_truncation(a, code, f"the update of variable '{var.name}'")
             if code.type != var.type:
                 raise self.error(f"type error in the update of variable '{var.name}': expected "
                                  f"{_ARTICLE[var.type]} value, found {_ARTICLE[code.type]} "

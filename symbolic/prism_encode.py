@@ -45,7 +45,7 @@ from frontend.limits import LimitReached
 from frontend.prism_ast import Assignment as Update, Command, Expr, Pos, Program
 from frontend.prism_semantics import (DEADLOCK, PROBABILITY_TOLERANCE, UNLABELLED, Cmd,
                                       EvalError, Semantics, Var, deadlock_warning,
-                                      observation_text, probabilities_ok)
+                                      observation_text, probabilities_ok, toward_zero)
 
 from . import bits, ops
 from .backend import Bdd, live_nodes, new_bdd, pick
@@ -254,6 +254,10 @@ class _Encoder:
                 u &= self.enc.same(_group(var))
                 continue
             value = self.evaluator.value(by_index[i].expr)
+            if by_index[i] in self.sem.truncated:  # Storm's int update that divides
+                at = by_index[i].expr.pos
+                value = self.evaluator.apply(
+                    lambda x, at=(at.line, at.column): toward_zero(x, at), [value], "int", at)
             checks += self.evaluation_checks(value, evaluated)
             u &= self.assign(var, value)
             if var.type == "int":

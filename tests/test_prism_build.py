@@ -148,6 +148,20 @@ module rover
 endmodule
 label "goal" = x = N;
 """
+# Updates of int variables that divide ints: Storm's builder computes them in doubles and
+# rounds the result towards zero (y'=x/2*2 is x, not x rounded down to even).
+HALVING = """pomdp
+observables x endobservables
+const int N = 7;
+module m
+  x : [0..N] init N;
+  y : [0..N+1] init 0;
+  [half] x > 0 -> 0.5:(x'=x/2) + 0.5:(y'=x/2*2);
+  [set] x = 0 -> (x'=N/2)&(y'=-3/2+1);
+endmodule
+"""
+_HALVING = "divides integers with '/', a double in PRISM, which refuses it; read as Storm " \
+    "reads it, the value rounded towards zero"
 STORM_DIALECT = {
     "drone": (DRONE, "R=2", [
         "3:11: 'R' is a PRISM keyword, which PRISM refuses as a name; read as Storm reads it, "
@@ -166,6 +180,10 @@ STORM_DIALECT = {
         "9:11: the upper bound of variable 'y' divides integers with '/', a double in PRISM, "
         "which refuses it here; read as Storm reads it, as an int (the quotient rounded "
         "towards zero: 3)"]),
+    "halving": (HALVING, "", [f"7:27: the update of variable 'x' {_HALVING}",
+                              f"7:42: the update of variable 'y' {_HALVING}",
+                              f"8:22: the update of variable 'x' {_HALVING}",
+                              f"8:31: the update of variable 'y' {_HALVING}"]),
 }
 
 
