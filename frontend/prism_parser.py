@@ -16,7 +16,7 @@ Everything else is refused with an :class:`InputError` at the construct: the mod
 ``ctmc``, ``pta``, ``popta`` and the PRISM-games and Storm ones; ``init ... endinit``;
 ``system ... endsystem``; ``rate`` and ``prob`` constants; ``invariant``; ``clock`` and unbounded
 ``int`` variables; ``player`` blocks; constants of other types; ``observables`` inside a module;
-old-style ``func(...)`` calls and the ``^`` operator.  PRISM's keywords are reserved: none of
+old-style ``func(...)`` calls.  PRISM's keywords are reserved: none of
 them can name a variable, constant, formula, module or action.  As in PRISM, an update without
 a probability must be the only update of its command, and a quoted name right after
 ``rewards`` is the name of the reward structure.
@@ -44,7 +44,7 @@ from frontend.prism_ast import (Assignment, Binary, Branch, Call, Command, Const
 # the builder (which picks what it needs by position) and syntax errors can print each expected
 # terminal by its text.  Operator precedence is PRISM's (prism/src/parser/PrismParser.jj),
 # loosest first: c ? a : b (right-assoc), => (right-assoc), <=>, |, &, !, = !=, < <= > >=, + -,
-# * /, unary -.  Constructs outside the subset are either parsed and refused by the builder
+# * /, ^ (right-assoc, as pow), unary -.  Constructs outside the subset are either parsed and refused by the builder
 # (model types ctmc/pta/..., unknown constant types, unbounded int variables) or refused when
 # the parser meets their keyword (init at the top level, system, rate, invariant, clock, ...).
 GRAMMAR = r"""
@@ -117,8 +117,10 @@ reward_item: LBRACK ident? RBRACK expr COLON expr SEMI   -> transition_reward
          | rel_expr (LT | LE | GT | GE) add_expr    -> binary
 ?add_expr: mul_expr
          | add_expr (PLUS | MINUS) mul_expr         -> binary
-?mul_expr: unary_expr
-         | mul_expr (TIMES | DIVIDE) unary_expr     -> binary
+?mul_expr: pow_expr
+         | mul_expr (TIMES | DIVIDE) pow_expr       -> binary
+?pow_expr: unary_expr
+         | unary_expr CARET pow_expr               -> power
 ?unary_expr: atom
            | MINUS unary_expr              -> unary
 ?atom: INT                                 -> int_literal
@@ -181,6 +183,7 @@ PLUS: "+"
 MINUS: "-"
 TIMES: "*"
 DIVIDE: "/"
+CARET: "^"
 QMARK: "?"
 COLON: ":"
 SEMI: ";"
@@ -254,7 +257,7 @@ _TERMINAL_WORDS = {"IDENT": "an identifier", "IDENTPRIME": "a primed variable (x
 _EXPRESSION_START = frozenset({"IDENT", "INT", "FLOAT", "QUOTED", "TRUE", "FALSE", "MIN", "MAX",
                                "LPAR", "MINUS", "NOT"})
 _OPERATORS = frozenset({"QMARK", "IMPLIES", "IFF", "OR", "AND", "EQ", "NE", "LT", "LE", "GT",
-                        "GE", "PLUS", "MINUS", "TIMES", "DIVIDE"})
+                        "GE", "PLUS", "MINUS", "TIMES", "DIVIDE", "CARET"})
 _TOP_LEVEL = frozenset({"MODULE", "CONST", "FORMULA", "LABEL", "GLOBAL", "REWARDS"})
 INT_LIMIT = 2**31 - 1
 
@@ -490,6 +493,10 @@ class _Builder(Transformer):
         op, operand = children
         return Unary(str(op.value), operand, _pos(op))
 
+    def power(self, children: list) -> Call:
+        base, exponent = children[0], children[2]
+        return Call("pow", (base, exponent), base.pos)
+
     def int_literal(self, children: list) -> Literal:
         token = children[0]
         value = int(token.value)
@@ -627,8 +634,6 @@ def _character_message(text: str, offset: int) -> str:
         return "unterminated comment: '/*' without '*/'"
     if char == '"':
         return "unterminated quoted name: '\"' without a closing '\"' on the same line"
-    if char == "^":
-        return "the power operator '^' is not supported, expected pow(x, y)"
     if char == "'":
         return "unexpected character \"'\" (a prime belongs right after a variable name: x')"
     shown = repr(char) if char.isprintable() and not char.isspace() else f"U+{ord(char):04X}"

@@ -57,6 +57,7 @@ def n(name: str, line: int, column: int) -> Name:
 def test_every_file_parses_quickly(external_models: Path) -> None:
     files = model_files(external_models)
     assert len(files) == 45
+    parse_program("dtmc")  # builds the parser (once per process), not timed
     slowest = 0.0
     for path in files:
         start = time.perf_counter()
@@ -274,7 +275,7 @@ def test_read_program_missing_file(tmp_path: Path) -> None:
      "at line 5, column 14)"),
     ("init 0;", "init 99999999999;", "4:19: integer literal '99999999999' is too large, "
      "expected at most 2147483647"),
-    ("x+1", "x^2", "5:19: the power operator '^' is not supported, expected pow(x, y)"),
+    ("x+1", "x^", "5:20: expected an expression, found ')'"),
     ("x+1", "func(max,x,1)", "5:18: old-style function calls 'func(f, ...)' are not supported: "
      "write f(...)"),
     # unsupported constructs
@@ -352,3 +353,13 @@ def test_truncated_everywhere() -> None:
             parse_program(TINY[:cut], "m.prism")
         except InputError as err:
             assert err.line is not None and err.column is not None
+
+
+def test_power_operator_as_in_prism() -> None:
+    """``^`` is PRISM's power: right-associative, tighter than ``*``, looser than unary minus."""
+    program = parse_program("dtmc\nconst int k = -2^3^2*2;\n")
+    expr = program.constants[0].value
+    assert isinstance(expr, Binary) and expr.op == "*"
+    power = expr.left
+    assert power.func == "pow" and isinstance(power.args[0], Unary)
+    assert power.args[1].func == "pow"

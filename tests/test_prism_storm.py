@@ -270,7 +270,18 @@ module n = m [x=y, go=go2] endmodule
 """
 
 
-@pytest.mark.parametrize("text", [DTMC, SYNC, POMDP], ids=["dtmc", "mdp", "pomdp"])
+# PRISM's power operator (right-associative, binding tighter than * and /), as Storm reads it.
+POWER = """mdp
+const int K = 2^3;
+module m
+  x : [0..9] init 0;
+  [a] x < 8 -> 0.5:(x'=min(x + 2^2 - (-1)^2*2, K)) + 0.5:(x'=x);
+  [b] x >= 8 -> (x'=0);
+endmodule
+"""
+
+
+@pytest.mark.parametrize("text", [DTMC, SYNC, POMDP, POWER], ids=["dtmc", "mdp", "pomdp", "power"])
 def test_small_models_choice_by_choice(tmp_path: Path, text: str) -> None:
     path = tmp_path / "small.prism"
     path.write_text(text, encoding="utf-8")
