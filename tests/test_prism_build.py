@@ -116,12 +116,13 @@ FOLDERS = ("prism-examples-pomdps", "prism-tests-pomdps", "storm-testfiles-pomdp
            "gridstorm-cav21")
 
 
-# A drone model naming its radius R (a PRISM keyword that Storm accepts as a name), a rover
-# model with untyped constants defined by integer division (an int in Storm, a double that
-# PRISM refuses) and a label without quotes.  Storm's builder evaluates a constant's definition
-# where the constant is used, in doubles: a quotient that is not whole (-7/2) is -3 in bounds,
-# initial values and assignments (Storm's evaluate_as_int) but -3.5 in a guard; we read it as
-# -3 everywhere, and the warning gives that value.
+# A drone model naming its radius R (a PRISM keyword that Storm accepts as a name), with a
+# label and an observable without quotes, and a rover model with untyped constants defined by
+# integer division (an int in Storm, a double that PRISM refuses).  A quotient that is not whole
+# (-7/2) is -3 where Storm evaluates the constant (evaluate_as_int, variable bounds), but its
+# builder evaluates the definition where the constant is used, in doubles: -3.5 in a guard
+# (an update rounds its result towards zero, an initial value finds no initial state).  We read
+# it as -3 everywhere, and the warning gives that value; the tests use it where both agree.
 DRONE = """pomdp
 observables x endobservables
 const int R;
@@ -133,6 +134,7 @@ module drone
   [back] x = N -> (x'=0);
 endmodule
 label goal = x=N & F;
+observable seen = F;
 """
 ROVER = """pomdp
 observables x endobservables
@@ -169,7 +171,9 @@ STORM_DIALECT = {
         "7:3: 'F' is a PRISM keyword, which PRISM refuses as a name; read as Storm reads it, "
         "as a name",
         "11:7: label name 'goal' without quotes, which PRISM refuses; read as Storm reads it, "
-        'as "goal"']),
+        'as "goal"',
+        "12:12: observable name 'seen' without quotes, which PRISM refuses; read as Storm reads "
+        'it, as "seen"']),
     "rover": (ROVER, "N=6", [
         "5:13: the definition of constant 'r1x' divides integers with '/', a double in PRISM, "
         "which refuses it here; read as Storm reads it, as an int (the quotient rounded "
