@@ -44,9 +44,10 @@ from frontend.prism_ast import (Assignment, Binary, Branch, Call, Command, Const
 # the builder (which picks what it needs by position) and syntax errors can print each expected
 # terminal by its text.  Operator precedence is PRISM's (prism/src/parser/PrismParser.jj),
 # loosest first: c ? a : b (right-assoc), => (right-assoc), <=>, |, &, !, = !=, < <= > >=, + -,
-# * /, ^ (right-assoc, as pow), unary -.  Constructs outside the subset are either parsed and refused by the builder
-# (model types ctmc/pta/..., unknown constant types, unbounded int variables) or refused when
-# the parser meets their keyword (init at the top level, system, rate, invariant, clock, ...).
+# * /, ^ (right-assoc, as pow), unary -.  Constructs outside the subset are either parsed and
+# refused by the builder (model types ctmc/pta/..., unknown constant types, unbounded int
+# variables) or refused when the parser meets their keyword (init at the top level, system,
+# rate, invariant, clock, ...).
 GRAMMAR = r"""
 start: item*
 

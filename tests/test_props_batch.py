@@ -49,8 +49,8 @@ def test_probability_property_unchanged() -> None:
                       'read as Pmax>=1 [F "a"]'),
     ('Rmin<=5 [ F "a" ]', "the reward bound <=5 asks for a number, which almostsure does not "
                           'compute; whether the expected reward can be finite is Pmax>=1 [F "a"]'),
-    ('Rmin=? [ G "a" ]', "almostsure reads reward properties Rmin=? [F φ] and Rmax=? [F φ] with a "
-                         "state formula φ (as Pmax>=1 [F φ]); this path formula has no "
+    ('Rmin=? [ G "a" ]', "almostsure reads reward properties Rmin=? [F φ] and Rmax=? [F φ] "
+                         "with a state formula φ (as Pmax>=1 [F φ]); this path formula has no "
                          "probability-1 reading"),
     ("Rmin=? [ C ]", "cumulative rewards have no probability-1 reading; almostsure reads Rmin=? "
                      "[F φ] and Rmax=? [F φ] (as Pmax>=1 [F φ])"),
