@@ -494,6 +494,8 @@ class Semantics:
         variable or formula, no ``log`` (Storm's type of it is then int)."""
         if isinstance(e, Literal):
             return not isinstance(e.value, float)
+        if isinstance(e, Name) and e.name in self.formulas:
+            return self.divides_ints_only(self.formulas[e.name].expr)
         if isinstance(e, Name):
             return self.compile(e, Scope()).type != "double"
         if isinstance(e, Unary):

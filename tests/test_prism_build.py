@@ -155,10 +155,11 @@ label "goal" = x = N;
 HALVING = """pomdp
 observables x endobservables
 const int N = 7;
+formula half = x/2;
 module m
   x : [0..N] init N;
   y : [0..N+1] init 0;
-  [half] x > 0 -> 0.5:(x'=x/2) + 0.5:(y'=x/2*2);
+  [half] x > 0 -> 0.5:(x'=half) + 0.5:(y'=half*2);
   [set] x = 0 -> (x'=N/2)&(y'=-3/2+1);
 endmodule
 """
@@ -184,10 +185,10 @@ STORM_DIALECT = {
         "9:11: the upper bound of variable 'y' divides integers with '/', a double in PRISM, "
         "which refuses it here; read as Storm reads it, as an int (the quotient rounded "
         "towards zero: 3)"]),
-    "halving": (HALVING, "", [f"7:27: the update of variable 'x' {_HALVING}",
-                              f"7:42: the update of variable 'y' {_HALVING}",
-                              f"8:22: the update of variable 'x' {_HALVING}",
-                              f"8:31: the update of variable 'y' {_HALVING}"]),
+    "halving": (HALVING, "", [f"8:27: the update of variable 'x' {_HALVING}",
+                              f"8:43: the update of variable 'y' {_HALVING}",
+                              f"9:22: the update of variable 'x' {_HALVING}",
+                              f"9:31: the update of variable 'y' {_HALVING}"]),
 }
 
 
