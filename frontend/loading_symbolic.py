@@ -28,10 +28,10 @@ from symbolic.prism_encode import encode_prism
 from .automata.cleanup import minimize
 from .automata.hoa import read_hoa
 from .automata.zielonka import to_parity
-from .errors import InputError
+from .errors import InputError, print_warnings
 from .ir import Automaton
-from .loading import (automaton_labels, only_one_objective, option_expression,
-                      selected_property)
+from .loading import (automaton_labels, only_one_objective, option_expression, printed_warnings,
+                      selected_question)
 from .ltl.translate import atom_expressions, atoms, translate
 from .prism_parser import read_program
 from .prism_semantics import model_formulas
@@ -61,7 +61,7 @@ def load_symbolic(args: argparse.Namespace) -> SymbolicLoaded:
     given = [name for name in ("parity", "ltl", "hoa") if getattr(args, name) is not None]
     if given:
         only_one_objective(args, given[0])
-    prop = None if given else selected_property(args)
+    prop, reading = (None, {}) if given else selected_question(args)
     source = {"parity": "--parity", "ltl": "--ltl", "hoa": args.hoa}.get(
         given[0] if given else "", prop.file if prop else "")
     constants: dict[str, str] = {}
@@ -74,6 +74,7 @@ def load_symbolic(args: argparse.Namespace) -> SymbolicLoaded:
                          disabled_to_sink=args.disabled_to_sink,
                          reordering=getattr(args, "reorder", False),
                          max_nodes=getattr(args, "max_nodes", None))
+    print_warnings(model.warnings, printed_warnings(args))
     info = {"choices": _choices(model), "observations": len(model.observations)}
     if args.parity is not None:
         priority = _priorities(model, expand(option_expression(args.parity, "--parity")))
@@ -90,8 +91,9 @@ def load_symbolic(args: argparse.Namespace) -> SymbolicLoaded:
     false = model.enc.bdd.false
     pomdp = apply_objective(model, objective.kind, StateSet.bdd_of(objective.target, false),
                             StateSet.bdd_of(objective.avoid, false))
-    return SymbolicLoaded(pomdp, model.name, dict(info, objective=objective.kind),
-                          (("objective", f"{prop.text} [{objective.kind}]"),))
+    return SymbolicLoaded(pomdp, model.name, dict(info, objective=objective.kind, **reading),
+                          (("objective", f"{prop.text} [{objective.kind}]"),
+                           *reading.items()))
 
 
 def _choices(model: SymbolicModel) -> int:
