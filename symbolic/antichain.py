@@ -73,6 +73,10 @@ over the class, so that subset tests, sizes and unions are integer operations; l
 classes use BDD tests after a size test."""
 
 
+PROGRESS_EVERY = 200
+"""Blocks expanded between two progress reports (one also after every outer round)."""
+
+
 class _Signatures:
     r"""sig(Y), for a support Y of a class c of at most EXACT_STATES states, is Y as a
     bitmask over the states of C_c, bit k for the k-th state of C_c in the order of the
@@ -298,6 +302,8 @@ class _Solver:
             if j in dominated:
                 continue
             self.stats["inner_rounds"] += 1
+            if self.progress is not None and self.stats["inner_rounds"] % PROGRESS_EVERY == 0:
+                self.progress(dict(self.stats, blocks=len(blocks)))
             parent = blocks[j]
             for c, a in self.preds[parent.cls]:
                 if not allowed[(c, a)]:

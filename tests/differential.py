@@ -20,7 +20,7 @@ same generator, driven by hypothesis instead of a seeded ``random.Random``, is t
 * ``explicit/M``: ``explicit.solver.solve`` with method M in auto, general and the fast paths
   that apply (reach and buchi, or buchi);
 * ``symbolic-L/M``: ``symbolic.solver.solve_symbolic`` in every layout L of
-  ``symbolic.supports.LAYOUTS`` (:func:`engine_methods` says which methods); skipped when
+  ``LAYOUTS``, the antichain one included (:func:`engine_methods` says which methods); skipped when
   the explicit product has more than :data:`SYMBOLIC_PRODUCT_LIMIT` states;
 * ``bruteforce``: ``explicit.bruteforce.find_winning_controller`` on models of at most
   :data:`BRUTEFORCE_STATES` states that the explicit engine calls NO;
@@ -72,7 +72,11 @@ from frontend.props import (And, Atom, BoolConst, Eventually, Formula, Globally,
                             Next, Not, Or, Release, StrongRelease, Until, WeakUntil, Xor, show)
 from mdp_oracle import mdp_parity_wins
 from symbolic.solver import solve_symbolic
-from symbolic.supports import GUESS_LAYOUTS, LAYOUTS
+from symbolic.solver import LAYOUTS as SOLVER_LAYOUTS
+from symbolic.supports import GUESS_LAYOUTS
+
+LAYOUTS = tuple(layout for layout in SOLVER_LAYOUTS if layout != "auto")
+"""Every layout of the symbolic engine ("auto" only chooses among them)."""
 
 T = TypeVar("T")
 
