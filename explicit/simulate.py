@@ -1,6 +1,7 @@
 """Running a model under a controller (Monte Carlo), with a seeded random generator.
 
-One step from (s, m): a ~ uniform(act(m)); s' ~ delta(s, a); z = O(s');
+One step from (s, m): a ~ uniform(act(m)) (or the controller's weights over act(m), where it
+has them); s' ~ delta(s, a); z = O(s');
 m' ~ uniform(upd(m, a, z)).  The simulator also tracks the belief support
 Y' = Upd(Y, a, z) of the model itself (independently of the controller's labels).
 Probabilities come from the model when it has them, otherwise successors are uniform.
@@ -50,7 +51,7 @@ def simulate(g: ExplicitPomdp, controller: Controller, steps: int, rng: random.R
     support = {s}
     trace = []
     for time in range(steps + 1):
-        action = rng.choice(sorted(controller.actions[node])) if time < steps else None
+        action = _choose(controller, node, rng) if time < steps else None
         trace.append(Step(time, s, g.observation[s], node, action, len(support), g.priority[s]))
         if action is None:
             break
@@ -65,6 +66,16 @@ def simulate(g: ExplicitPomdp, controller: Controller, steps: int, rng: random.R
                              f"observation {g.observations[z]}")
         node = rng.choice(sorted(choices))
     return trace
+
+
+def _choose(controller: Controller, node: int, rng: random.Random) -> str:
+    """An action of ``node``: uniform, or by the controller's ``weights[node]`` (action ->
+    positive weight) where it has them."""
+    actions = sorted(controller.actions[node])
+    weights = getattr(controller, "weights", None)
+    if weights is None:
+        return rng.choice(actions)
+    return rng.choices(actions, [weights[node][a] for a in actions])[0]
 
 
 def witnessed(g: ExplicitPomdp, trace: list[Step], reach_target: frozenset[int] | None) -> bool:

@@ -28,11 +28,12 @@ from explicit.methods import METHODS, NotApplicable
 from explicit.solver import Solution, solve
 from symbolic import solver as symbolic_solver
 from symbolic.backend import counting_nodes
-from symbolic.certificate import check_certificate
+from symbolic.certificate import Certificate, check_certificate
 from symbolic.certificate_data import FORMAT as CERTIFICATE_FORMAT, DataError, from_plain, to_plain
 from symbolic.cobuchi import normalised
-from symbolic.compile import compile_explicit
+from symbolic.compile import SymbolicPomdp, compile_explicit
 from symbolic.solver import LAYOUTS
+from symbolic.support_controller import LazyController
 
 from .batch import check_each, properties_to_check
 from .controller_dot import controller_to_dot
@@ -373,9 +374,10 @@ def _verify(args: argparse.Namespace) -> int:
     return EXIT_WINNING if result.ok else EXIT_NOT_WINNING
 
 
-def _verify_certificate(args: argparse.Namespace, data: dict[str, Any]) -> int:
-    """Check a certificate file against the model (on BDDs, as the antichain layout
-    solved it: a PRISM program encoded directly, any other input compiled)."""
+def _read_certificate(args: argparse.Namespace, data: dict[str, Any]
+                      ) -> tuple[SymbolicPomdp, Certificate]:
+    """The model on BDDs, as the antichain layout solved it (a PRISM program encoded
+    directly, any other input compiled), and the certificate ``data`` describes for it."""
     if Path(args.file).suffix.lower() in PRISM_SUFFIXES:
         m = load_symbolic(args).pomdp
     else:
@@ -385,19 +387,28 @@ def _verify_certificate(args: argparse.Namespace, data: dict[str, Any]) -> int:
         raise InputError("the model's objective is not a reachability or Buchi objective, "
                          "which a certificate is for", args.file)
     try:
-        certificate = from_plain(m, data)
+        return m, from_plain(m, data)
     except DataError as err:
         raise InputError(f"not a certificate of this model: {err}",
                          args.controller_file) from None
+
+
+def _verify_certificate(args: argparse.Namespace, data: dict[str, Any]) -> int:
+    """Check a certificate file against the model."""
+    m, certificate = _read_certificate(args, data)
     result = check_certificate(m, certificate)
     print(f"{'ACCEPTED' if result.ok else 'REJECTED'}: {result.message}")
     return EXIT_WINNING if result.ok else EXIT_NOT_WINNING
 
 
 def _simulate(args: argparse.Namespace) -> int:
+    data = read_json_object(args.controller_file)
     loaded = load_model(args)
     g = loaded.pomdp
-    controller = read_controller(args.controller_file, g)
+    if isinstance(data, dict) and data.get("format") == CERTIFICATE_FORMAT:
+        controller = LazyController(*_read_certificate(args, data))
+    else:
+        controller = read_controller(args.controller_file, g)
     rng = random.Random(args.seed)
     witnesses = 0
     for run in range(args.runs):
