@@ -200,7 +200,8 @@ def _load(args: argparse.Namespace) -> Loaded | SymbolicLoaded:
         if args.chosen_layout == "antichain":
             args.engine = "symbolic"
             return loaded
-    args.engine = "explicit"    # --engine auto: the antichain layout does not pay here
+    if args.engine == "auto":
+        args.engine = "explicit"    # the antichain layout does not pay here
     return load_model(args)
 
 
