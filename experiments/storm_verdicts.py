@@ -94,16 +94,19 @@ def instances(group: str, workdir: Path) -> Iterator[Instance]:
                            f"Table 1 {pinned.id}")
 
 
+def check_args(row: Row) -> tuple[str, ...]:
+    """The ``almostsure check`` options of a pinned row: its property, options, constants."""
+    return ("--prop", row.prop, *row.options, *(("--const", row.constants) if row.constants
+                                                 else ()))
+
+
 def ours(instance: Instance, timeout: float, engine: str | None = None,
          controller: Path | None = None) -> tuple[dict | None, float, str]:
     """Our CLI in a subprocess (runner.py, no memory limit) with ``engine`` (None: the
     explicit default), writing the controller to ``controller`` if given: (result object or
     None, the tool's own total time (the subprocess's if there is no result), status)."""
-    row = instance.row
-    constants = ("--const", row.constants) if row.constants else ()
     output = ("--controller", str(controller)) if controller else ()
-    job = Job(instance.title, instance.ours_file,
-              ("--prop", row.prop, *row.options, *constants, *output),
+    job = Job(instance.title, instance.ours_file, (*check_args(instance.row), *output),
               engine=engine, timeout_s=timeout, memory_mb=None)
     run = run_check(job)
     status = f"timeout ({timeout:g} s)" if run.status == RUN_TIMEOUT else run.status
