@@ -11,11 +11,13 @@ run is ``almostsure check ... --json`` in its own subprocess with a time and a m
 Writes, under ``--out`` (default ``results/``): ``table1.csv`` (one line per row, input and
 engine), ``table1.md`` (times and verdicts, totals, sizes) and ``table1_time_vs_size.png``
 (time against product size, log-log).  An engine may carry a belief layout:
-``--engines explicit,symbolic:full``.
+``--engines explicit,symbolic:full``; ``antichain`` is ``symbolic:antichain``, the layout for
+reachability and Buchi objectives: on the rows whose objective needs the general pipeline
+the tool refuses it and the cell says ``n/a``.
 
     python experiments/table1.py [--timeout 60] [--memory-mb 8000] [--repeat 3] [--jobs N]
-        [--dask ADDRESS] [--rows TEXT ...] [--engines explicit,symbolic] [--inputs pps,prism]
-        [--out DIR]
+        [--dask ADDRESS] [--rows TEXT ...] [--engines explicit,symbolic,antichain]
+        [--inputs pps,prism] [--out DIR]
 """
 
 from __future__ import annotations
@@ -42,6 +44,12 @@ ROWS_FILE = HERE / "table1_rows.csv"
 PPS_DIR = ROOT.parent / "shared" / "external-models" / "pps-icra15"
 INPUTS = ("pps", "prism")
 NO_MODEL = "no PRISM model"
+NOT_APPLICABLE = "n/a"
+"""The cell of a layout that does not apply to the row's objective."""
+REFUSALS = ("error: the antichain layout solves reachability and Buchi objectives",)
+"""How the tool refuses a layout for an objective (symbolic/solver.py, NotApplicable)."""
+ALIASES = {"antichain": "symbolic:antichain"}
+"""Engine names that stand for an engine with a layout."""
 PLOT_NAME = "table1_time_vs_size.png"
 SIZES = ("states", "reduced_states", "supports", "max_support", "product_states",
          "bdd_peak_nodes")
@@ -67,8 +75,9 @@ def load_rows(filters: Sequence[str] = ()) -> list[Row]:
 
 
 def split_engine(spec: str) -> tuple[str, str | None]:
-    """``symbolic:full`` -> (``symbolic``, ``full``); ``explicit`` -> (``explicit``, None)."""
-    engine, _, layout = spec.partition(":")
+    """``symbolic:full`` -> (``symbolic``, ``full``); ``explicit`` -> (``explicit``, None);
+    an alias (:data:`ALIASES`) as what it stands for."""
+    engine, _, layout = ALIASES.get(spec, spec).partition(":")
     return engine, layout or None
 
 
@@ -96,9 +105,12 @@ def plan(rows: Sequence[Row], args: argparse.Namespace) -> list[tuple[int, str, 
 
 
 def status_text(outcome: Outcome | None, args: argparse.Namespace) -> str:
-    """``ok``, ``timeout (60 s)``, ``memory (8000 MB)``, ``error: ...`` or no PRISM model."""
+    """``ok``, ``timeout (60 s)``, ``memory (8000 MB)``, ``error: ...``, no PRISM model or
+    n/a (the layout does not apply to the objective)."""
     if outcome is None:
         return NO_MODEL
+    if outcome.status.startswith(REFUSALS):
+        return NOT_APPLICABLE
     return {"timeout": f"timeout ({args.timeout:g} s)",
             "memory": f"memory ({args.memory_mb} MB)"}.get(outcome.status, outcome.status)
 
@@ -265,7 +277,7 @@ def totals(records: Sequence[Record], args: argparse.Namespace) -> list[str]:
     for source in args.inputs:
         for spec in args.engines:
             recs = [r for r in records if (r["input"], r["engine"]) == (source, spec)
-                    and r["status"] != NO_MODEL]
+                    and r["status"] not in (NO_MODEL, NOT_APPLICABLE)]
             solved = [r for r in recs if r.get("time_s") is not None]
             timeouts = len([r for r in recs if r["status"].startswith("timeout")])
             lines.append([source, spec, f"{len(solved)} of {len(recs)}", str(timeouts),
@@ -308,8 +320,11 @@ def write_markdown(records: Sequence[Record], args: argparse.Namespace, path: Pa
         "Times (s) are the tool's own total (parsing included, Python start-up not); solver s "
         "(totals, plot, `table1.csv`) leaves out parsing. pps: the authors' file of the row; "
         f"prism: our PRISM model with its objective (`table1_rows.csv`, column prism_args; \"{NO_MODEL}\" "
-        "where there is none yet). verdict: YES/NO if every cell that finished agrees. "
-        "symbolic/explicit: time ratio on the same input; pps/paper: our time over the "
+        f"where there is none yet; \"{NOT_APPLICABLE}\" where the engine's layout does not "
+        "apply to the row's objective: antichain, whose layout solves reachability and Buchi "
+        "objectives only). verdict: YES/NO if every cell that finished agrees. "
+        "symbolic/explicit, antichain/explicit: time ratios on the same input; pps/paper: "
+        "our time over the "
         "paper's. Every cell in `table1.csv`, with the exact command.", "",
         "## Totals", "", *totals(records, args), "",
         "## Times and verdicts", "", *times_table(records, args), *footnotes(records), "",
@@ -340,9 +355,10 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
     parser.add_argument("--rows", action="append", default=[], metavar="TEXT",
                         help="only rows whose 'case study row' or file contains TEXT "
                              "(repeatable)")
-    parser.add_argument("--engines", type=_list(), default=["explicit", "symbolic"],
-                        help="engines, comma-separated; ENGINE:LAYOUT passes --layout "
-                             "(default explicit,symbolic)")
+    parser.add_argument("--engines", type=_list(), default=["explicit", "symbolic", "antichain"],
+                        help="engines, comma-separated; ENGINE:LAYOUT passes --layout, "
+                             "antichain is symbolic:antichain (default "
+                             "explicit,symbolic,antichain)")
     parser.add_argument("--inputs", type=_list(INPUTS), default=list(INPUTS),
                         help="pps (the authors' files), prism (our models); default both")
     parser.add_argument("--out", type=Path, default=HERE / "results",
