@@ -213,7 +213,8 @@ def write(rows: list[dict[str, Any]], out: Path, args: argparse.Namespace) -> No
     storm = (f"; Storm's almost-sure policy search (`analyze_for_initial_states`, with its "
              f"build of the model) {args.storm_timeout:g} s on the reachability families"
              if "storm" in engines else "")
-    lines = ["# Scaling families: " + " vs ".join(engines), "",
+    lines = ["# Scaling families: " + " vs ".join(e.replace("storm", "Storm") for e in engines),
+             "",
              f"Limits per run: {args.timeout:g} s and {args.memory_mb} MB for our engines"
              f"{storm}.  Medians of {args.repeat}; solver seconds (parsing left out; the "
              "symbolic engine's BDD build of a PRISM program is in parse); explicit and "
@@ -239,7 +240,10 @@ def write(rows: list[dict[str, Any]], out: Path, args: argparse.Namespace) -> No
 
 
 def antichain_note(rows: list[dict[str, Any]]) -> str:
-    """The sentence naming the families without antichain runs (coBuchi objectives)."""
+    """The sentence naming the families without antichain runs (coBuchi objectives), if
+    the antichain ran at all."""
+    if not any(r["engine"] == "antichain" for r in rows):
+        return ""
     skipped = sorted({i.family for i in instances(list(dict.fromkeys(r["family"] for r in rows)))
                       if not i.antichain})
     return (f"No antichain runs on {', '.join(skipped)}: its objective is coBuchi, the "

@@ -1,7 +1,8 @@
 """The experiment machinery: ``experiments/runner.py`` (jobs, limits, executors),
-``experiments/table1.py`` end to end on two small rows, and ``experiments/fuzz.py`` on the
-runner's executors.  About 20 s in all (the
-subprocesses are Python interpreters that import the tool)."""
+``experiments/table1.py`` end to end on two small rows, ``experiments/scaling.py`` on the
+smallest size of two families, ``experiments/antichain_external.py`` on one row, and
+``experiments/fuzz.py`` on the runner's executors.  About a minute in all (the subprocesses are
+Python interpreters that import the tool)."""
 
 from __future__ import annotations
 
@@ -19,6 +20,7 @@ sys.path.insert(0, str(ROOT / "experiments"))
 
 import fuzz  # noqa: E402
 import runner  # noqa: E402
+import scaling  # noqa: E402
 import table1  # noqa: E402
 from test_case_studies import DIRECT, MODELS, OBJECTIVES, SHUTTLE_PARITY, SHUTTLES  # noqa: E402
 from test_models_scaling import ROCK_PARITY, ROCKSAMPLE  # noqa: E402
@@ -28,25 +30,29 @@ WINS, LOSES = PPS / "learn_then_exploit.txt", PPS / "world_redrawn.txt"
 
 
 def _symbolic_expected(record: dict[str, str]) -> None:
-    """A symbolic cell: the verdict once the command line has --engine, else an error."""
-    if "--engine" in runner.cli_options():
-        assert (record["status"], record["verdict"]) == ("ok", "True")
-    else:
-        assert record["status"].startswith("error: ")
+    """A symbolic or antichain cell: the verdict, from the BDD engine (it reports its nodes,
+    on the PPS inputs too); the antichain layout is n/a on the general pipeline (the
+    shuttle's parity objective)."""
+    if record["engine"] == "antichain" and record["case_study"] == "Space Shuttle":
+        assert record["status"] == table1.NOT_APPLICABLE
+        return
+    assert (record["status"], record["verdict"]) == ("ok", "True")
+    assert int(record["bdd_peak_nodes"]) > 0
 
 
 def test_table1_end_to_end(tmp_path: Path, external_models: Path) -> None:
     command = [sys.executable, str(ROOT / "experiments" / "table1.py"), "--repeat", "1",
                "--jobs", "2", "--timeout", "30", "--rows", "Space Shuttle small",
-               "--rows", "Small Cheese maze easy", "--out", str(tmp_path)]
-    proc = subprocess.run(command, capture_output=True, text=True, timeout=120)
+               "--rows", "Hallway liveness", "--out", str(tmp_path)]
+    proc = subprocess.run(command, capture_output=True, text=True, timeout=180)
     assert proc.returncode == 0, proc.stderr
-    assert "[8/8]" in proc.stderr
+    assert "[12/12]" in proc.stderr
     records = list(csv.DictReader((tmp_path / "table1.csv").open(encoding="utf-8")))
     cells = [(r["case_study"], r["row"], r["input"], r["engine"]) for r in records]
     assert cells == [(case, row, source, engine)
-                     for case, row in (("Space Shuttle", "small"), ("Small Cheese maze", "easy"))
-                     for source in ("pps", "prism") for engine in ("explicit", "symbolic")]
+                     for case, row in (("Space Shuttle", "small"), ("Hallway", "liveness"))
+                     for source in ("pps", "prism")
+                     for engine in ("explicit", "symbolic", "antichain")]
     for record in records:
         if record["engine"] == "explicit":
             assert (record["status"], record["verdict"], record["controller_checked"]) == \
@@ -60,9 +66,67 @@ def test_table1_end_to_end(tmp_path: Path, external_models: Path) -> None:
         assert sizes == {"23"}, source
     markdown = (tmp_path / "table1.md").read_text(encoding="utf-8")
     assert "| Space Shuttle | small | 0.07 |" in markdown
-    assert "| Small Cheese maze | easy | 0.03 |" in markdown
+    assert "| Hallway | liveness | 0.73 |" in markdown
+    assert "| prism | antichain | 1 of 1 | 0 | 0 |" in markdown     # n/a is not a failure
+    assert "antichain/explicit prism" in markdown
     assert "DISAGREE" not in markdown
     assert (tmp_path / "table1_time_vs_size.png").read_bytes().startswith(b"\x89PNG")
+
+
+def test_scaling_with_every_engine(tmp_path: Path) -> None:
+    """The smallest grid and RockSample with the explicit engine and the antichain layout:
+    no antichain run on RockSample (coBuchi), its certificate checked on the grid; the tables
+    again from the CSV."""
+    scaling.main(["--families", "grid,rocksample", "--first", "1", "--engines",
+                  "explicit,antichain", "--timeout", "60", "--out", str(tmp_path)])
+    rows = list(csv.DictReader((tmp_path / "scaling.csv").open(encoding="utf-8")))
+    assert [(r["family"], r["size"], r["engine"], r["status"], r["verdict"]) for r in rows] == [
+        ("grid", "N=8", "explicit", "ok", "True"), ("grid", "N=8", "antichain", "ok", "True"),
+        ("rocksample", "RS[4,2] c=4", "explicit", "ok", "True")]
+    antichain = rows[1]
+    assert (antichain["layout"], antichain["controller_checked"], antichain["supports"]) == \
+        ("antichain", "True", "")
+    assert int(antichain["antichain_elements"]) > 0
+    markdown = (tmp_path / "scaling.md").read_text(encoding="utf-8")
+    assert "| explicit s | antichain s | explicit/antichain |" in markdown
+    assert "No antichain runs on rocksample" in markdown
+    assert (tmp_path / "scaling.png").read_bytes().startswith(b"\x89PNG")
+    again = tmp_path / "again"
+    scaling.main(["--from-csv", str(tmp_path / "scaling.csv"), "--timeout", "60",
+                  "--out", str(again)])
+    assert (again / "scaling.md").read_text(encoding="utf-8") == markdown
+
+
+def test_scaling_obstacles_are_seeded_and_inside() -> None:
+    cells = scaling.obstacle_cells(16)
+    assert cells == scaling.obstacle_cells(16) != scaling.obstacle_cells(32)
+    pairs = [tuple(map(int, c.split(","))) for c in cells.split()]
+    assert len(set(pairs)) == scaling.OBSTACLES
+    assert all(0 < v < 15 for pair in pairs for v in pair)
+    with pytest.raises(SystemExit):
+        scaling.main(["--engines", "explicit,storm"])     # Storm comes with --storm
+
+
+def test_antichain_external_on_one_row(tmp_path: Path, external_models: Path) -> None:
+    """One small row with the four engines and Storm's search; the tables again from the CSV."""
+    pytest.importorskip("stormpy")
+    import antichain_external  # noqa: PLC0415 (imports the Storm tests' rows)
+
+    out = ["--out", str(tmp_path)]
+    assert antichain_external.main(["--only", "prism-tests-pomdps/guess.prism", "--timeout",
+                                    "60", "--storm-timeout", "60", *out]) == 0
+    [row] = list(csv.DictReader((tmp_path / "antichain_external.csv").open(encoding="utf-8")))
+    assert (row["pinned"], row["as_pinned"], row["storm_search"]) == ("False", "True", "False")
+    assert [row[f"{e}_verdict"] for e in antichain_external.ENGINES] == ["False"] * 4
+    assert row["symbolic_layout"].startswith("symbolic:") and row["auto_choice"]
+    assert float(row["symbolic/explicit"]) > 0 and float(row["auto/explicit"]) > 0
+    markdown = (tmp_path / "antichain_external.md").read_text(encoding="utf-8")
+    assert "every finished verdict as pinned: True" in markdown
+    again = tmp_path / "again"
+    assert antichain_external.main(["--from-csv", str(tmp_path / "antichain_external.csv"),
+                                    "--timeout", "60", "--storm-timeout", "60",
+                                    "--out", str(again)]) == 0
+    assert (again / "antichain_external.md").read_text(encoding="utf-8") == markdown
 
 
 def test_rows_without_prism_model_say_so(tmp_path: Path) -> None:
