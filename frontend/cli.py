@@ -32,6 +32,7 @@ from symbolic.certificate import Certificate, check_certificate
 from symbolic.certificate_data import FORMAT as CERTIFICATE_FORMAT, DataError, from_plain, to_plain
 from symbolic.cobuchi import normalised
 from symbolic.compile import SymbolicPomdp, compile_explicit
+from symbolic.antichain import OverBudget
 from symbolic.solver import LAYOUTS
 from symbolic.support_controller import LazyController
 
@@ -233,8 +234,16 @@ def _solve(loaded: Loaded | SymbolicLoaded, args: argparse.Namespace,
                                               method=args.method, reordering=args.reorder,
                                               progress=progress)
     m = loaded.pomdp
-    return symbolic_solver.solve_pomdp(m, args.layout or "auto", args.method, progress=progress,
-                                       chosen_layout=getattr(args, "chosen_layout", None))
+    if getattr(args, "chosen_layout", None) is None:
+        return symbolic_solver.solve_pomdp(m, args.layout or "auto", args.method,
+                                           progress=progress)
+    try:                           # --engine auto chose the antichain layout
+        return symbolic_solver.solve_pomdp(m, "antichain", args.method, progress=progress,
+                                           budget_s=symbolic_solver.antichain_budget(m))
+    except OverBudget:
+        args.engine = "explicit"   # the explicit engine instead
+        return solve(load_model(args).pomdp, method=args.method, progress=display.update,
+                     max_states=args.max_states)
 
 
 def _check_witness(loaded: Loaded | SymbolicLoaded, solution: Solution,

@@ -104,13 +104,13 @@ def fast_path(m: SymbolicPomdp) -> str | None:
     return "reach" if leaving == m.enc.bdd.false else "buchi"
 
 
-ANTICHAIN_CLASS_STATES, ANTICHAIN_SUPPORTS = 10, 2_000
+ANTICHAIN_CLASS_STATES, ANTICHAIN_SUPPORTS = 9, 500
 """The antichain layout is chosen for reachability and Buchi objectives when the
 observation classes hold at least ANTICHAIN_CLASS_STATES states on average and more than
-ANTICHAIN_SUPPORTS belief supports are reachable (measured, experiments/results/antichain.md:
+ANTICHAIN_SUPPORTS belief supports are reachable (measured, symbolic/README.md:
 with many small classes, or few supports, listing them is faster)."""
 
-ANTICHAIN_BUDGET_S, ANTICHAIN_BUDGET_PER_STATE_S = 10.0, 0.002
+ANTICHAIN_BUDGET_S, ANTICHAIN_BUDGET_PER_STATE_S = 5.0, 0.002
 """Under ``auto``, the antichain layout gives up after max(ANTICHAIN_BUDGET_S,
 ANTICHAIN_BUDGET_PER_STATE_S * states) seconds and the supports are listed instead (the
 "sequencing and avoiding" rows of Table 1: blocks multiply where few supports are
@@ -125,9 +125,21 @@ def choose_layout(m: SymbolicPomdp, method: str = "auto") -> str:
     if method == "general" or fast_path(normalised(m)) is None:
         return "hybrid"
     states = m.enc.bdd.count(m.states, nvars=len(m.enc.vars(m.state)))
-    if states < ANTICHAIN_CLASS_STATES * len(m.observation):
-        return "sets"
-    return "sets" if count_supports(m, ANTICHAIN_SUPPORTS) is not None else "antichain"
+    pays = antichain_pays(states, len(m.observation), lambda: count_supports(m, ANTICHAIN_SUPPORTS))
+    return "antichain" if pays else "sets"
+
+
+def antichain_budget(m: SymbolicPomdp) -> float:
+    """max(ANTICHAIN_BUDGET_S, ANTICHAIN_BUDGET_PER_STATE_S * states) seconds."""
+    states = m.enc.bdd.count(m.states, nvars=len(m.enc.vars(m.state)))
+    return max(ANTICHAIN_BUDGET_S, ANTICHAIN_BUDGET_PER_STATE_S * states)
+
+
+def antichain_pays(states: int, classes: int, count_supports: Callable[[], int | None]) -> bool:
+    """The rule of ANTICHAIN_CLASS_STATES and ANTICHAIN_SUPPORTS for a model with a fast
+    path: large classes on average, and ``count_supports()`` (the reachable supports, None
+    when there are more than ANTICHAIN_SUPPORTS) finds many."""
+    return states >= ANTICHAIN_CLASS_STATES * classes and count_supports() is None
 
 
 def solve_symbolic(g: ExplicitPomdp, layout: str = "hybrid", method: str = "auto",
@@ -145,7 +157,7 @@ def solve_symbolic(g: ExplicitPomdp, layout: str = "hybrid", method: str = "auto
 
 def solve_pomdp(m: SymbolicPomdp, layout: str = "hybrid", method: str = "auto",
                 extract_controller: bool = True, times: dict[str, float] | None = None,
-                progress: Progress | None = None, chosen_layout: str | None = None
+                progress: Progress | None = None, budget_s: float | None = None
                 ) -> SymbolicSolution:
     """Almost-sure parity under finite memory for a POMDP on BDDs.
 
@@ -156,16 +168,16 @@ def solve_pomdp(m: SymbolicPomdp, layout: str = "hybrid", method: str = "auto",
     the fast paths, raising :class:`NotApplicable` where they do not apply).  ``times`` are
     phases already spent (the build), reported with the solver's own; ``progress(phase,
     stats)`` hears of each phase as it starts (with the live BDD nodes);
-    ``chosen_layout`` is what :func:`choose_layout` already gave for ``m`` under "auto".
+    with ``budget_s``, the antichain layout raises :class:`OverBudget` after that many
+    seconds (under "auto" it lists the supports instead, after :func:`antichain_budget`).
     """
     if layout not in LAYOUTS:
         raise ValueError(f"unknown layout {layout!r}; expected one of {', '.join(LAYOUTS)}")
-    budget = None
+    budget, fallback = budget_s, False
     if layout == "auto":
-        layout = chosen_layout or choose_layout(m, method)
+        layout = choose_layout(m, method)
         if layout == "antichain":
-            states = m.enc.bdd.count(m.states, nvars=len(m.enc.vars(m.state)))
-            budget = max(ANTICHAIN_BUDGET_S, ANTICHAIN_BUDGET_PER_STATE_S * states)
+            budget, fallback = antichain_budget(m), True
     run = _Run(m.enc.bdd, progress, times=dict(times or {}))
     n = int(m.enc.bdd.count(m.states, nvars=len(m.enc.vars(m.state))))
     run.stats.update(states=n, reduced_states=reduced_count(frozenset(m.priority), n),
@@ -192,6 +204,8 @@ def solve_pomdp(m: SymbolicPomdp, layout: str = "hybrid", method: str = "auto",
         try:
             return _solve_antichain(m, chosen, extract_controller, run, budget)
         except OverBudget as over:
+            if not fallback:
+                raise
             run.stats.update(layout="sets", antichain_given_up=dict(over.args[0],
                                                                     seconds=budget))
     if chosen in ("reach", "buchi"):
