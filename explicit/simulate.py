@@ -9,6 +9,7 @@ Probabilities come from the model when it has them, otherwise successors are uni
 from __future__ import annotations
 
 import random
+from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
 from typing import Sequence
 
@@ -39,8 +40,9 @@ def _distribution(g: ExplicitPomdp, probabilities, s: int, a: int) -> Distributi
 
 
 def simulate(g: ExplicitPomdp, controller: Controller, steps: int, rng: random.Random,
-             probabilities=None) -> list[Step]:
-    """A trace of ``steps`` steps; ``probabilities[s][a]`` = ((t, p), ...) if known.
+             probabilities=None) -> Iterator[Step]:
+    """The ``steps + 1`` points of a trace of ``steps`` steps, one at a time (a long trace is
+    never kept whole); ``probabilities[s][a]`` = ((t, p), ...) if known.
 
     Raises ValueError when the controller has no update for what happens.
     """
@@ -48,10 +50,9 @@ def simulate(g: ExplicitPomdp, controller: Controller, steps: int, rng: random.R
     s = g.initial
     node = rng.choice(sorted(controller.initial))
     support = {s}
-    trace = []
     for time in range(steps + 1):
         action = rng.choice(sorted(controller.actions[node])) if time < steps else None
-        trace.append(Step(time, s, g.observation[s], node, action, len(support), g.priority[s]))
+        yield Step(time, s, g.observation[s], node, action, len(support), g.priority[s])
         if action is None:
             break
         a = action_index[action]
@@ -64,17 +65,19 @@ def simulate(g: ExplicitPomdp, controller: Controller, steps: int, rng: random.R
             raise ValueError(f"the controller has no update for node {node}, action {action}, "
                              f"observation {g.observations[z]}")
         node = rng.choice(sorted(choices))
-    return trace
 
 
-def witnessed(g: ExplicitPomdp, trace: list[Step], reach_target: frozenset[int] | None) -> bool:
-    """The finite-horizon witness of the objective on a trace.
+def witnessed(trace: Iterable[Step], steps: int, reach_target: frozenset[int] | None) -> bool:
+    """The finite-horizon witness of the objective on a whole trace of ``steps`` steps (read
+    to its end, so that the random generator advances as far for every objective).
 
     Reachability (a closed priority-0 target): the target was entered.  Otherwise: the
     minimum priority over the second half of the trace is even (a proxy for the minimum
     priority seen infinitely often).
     """
-    if reach_target is not None:
-        return any(step.state in reach_target for step in trace)
-    tail = trace[len(trace) // 2:]
-    return min(step.priority for step in tail) % 2 == 0
+    reached, lowest, half = False, None, (steps + 1) // 2
+    for step in trace:
+        reached = reached or (reach_target is not None and step.state in reach_target)
+        if step.time >= half:
+            lowest = step.priority if lowest is None else min(lowest, step.priority)
+    return reached if reach_target is not None else lowest % 2 == 0

@@ -5,9 +5,9 @@
 * ``almostsure verify MODEL CONTROLLER.json``: run the independent checker on any controller.
 * ``almostsure simulate MODEL CONTROLLER.json``: run the model under a controller.
 
-Exit status: 0 winning (or controller accepted), 1 not winning (or rejected), 2 error (bad
-input, or an internal error such as a controller the checker rejects), 3 stopped by
-``--timeout`` or ``--max-memory``.
+Exit status (``exits.py``): 0 winning (or controller accepted), 1 not winning (or rejected),
+2 bad input or usage, 3 stopped by a limit, 4 internal error (such as a controller the checker
+rejects), 130 / 143 interrupted by Ctrl-C / SIGTERM.
 """
 
 from __future__ import annotations
@@ -32,9 +32,12 @@ from symbolic.cobuchi import normalised
 from symbolic.supports import LAYOUTS
 
 from .controller_dot import controller_to_dot
-from .controller_json import read_controller, write_atomically, write_controller
+from .controller_json import controller_text, read_controller
 from .errors import InputError
-from .limits import LimitReached, Limits, peak_resident_mb
+from .exits import (EXIT_ERROR, EXIT_INTERNAL, EXIT_LIMIT, EXIT_NOT_WINNING, EXIT_WINNING,
+                    run_command)
+from .limits import LimitReached, Limits, add_limit_arguments, peak_resident_mb, positive_integer
+from .outputs import OutputSet, command_files
 from .loading import PRISM_SUFFIXES, Loaded, add_model_arguments, load_model
 from .loading_symbolic import SymbolicLoaded, load_symbolic
 from .progress import ProgressDisplay
@@ -43,7 +46,8 @@ from .ltl.translate import translate
 from .props import parse_ltl, show
 from .spot_backend import spot_translate
 
-EXIT_WINNING, EXIT_NOT_WINNING, EXIT_ERROR, EXIT_LIMIT = 0, 1, 2, 3
+__all__ = ["EXIT_ERROR", "EXIT_INTERNAL", "EXIT_LIMIT", "EXIT_NOT_WINNING", "EXIT_WINNING",
+           "main"]
 ENGINES = ("explicit", "symbolic")
 
 
@@ -70,7 +74,7 @@ def _parser() -> argparse.ArgumentParser:
                             "the model's states, for reachability and Buchi objectives)")
     check.add_argument("--reorder", action="store_true",
                        help="symbolic engine: let CUDD reorder variables dynamically")
-    check.add_argument("--max-nodes", type=int, metavar="N",
+    check.add_argument("--max-nodes", type=positive_integer, metavar="N",
                        help="symbolic engine: stop cleanly when more than N BDD nodes are live")
     check.add_argument("--controller", metavar="OUT.json",
                        help="write the witness controller (JSON) when the answer is YES")
@@ -84,26 +88,26 @@ def _parser() -> argparse.ArgumentParser:
                        help="do not run the independent checker on the controller "
                             "(for benchmarking)")
     check.add_argument("--quiet", action="store_true", help="no progress display on stderr")
-    check.add_argument("--timeout", type=float, metavar="SECONDS",
-                       help="stop cleanly after this many seconds")
-    check.add_argument("--max-memory", type=int, metavar="MB",
-                       help="stop cleanly when the process needs more memory than this")
+    add_limit_arguments(check)
     verify = sub.add_parser("verify", help="check a controller against a model",
                             description="Run the independent checker: the product Markov "
                                         "chain of the model and the controller, whose bottom "
                                         "SCCs must all have an even minimum priority.")
     add_model_arguments(verify)
     verify.add_argument("controller_file", metavar="CONTROLLER.json")
+    add_limit_arguments(verify)
     sim = sub.add_parser("simulate", help="run the model under a controller",
                          description="Simulate the model under a controller, with the model's "
                                      "probabilities (uniform over successors for PPS files).")
     add_model_arguments(sim)
     sim.add_argument("controller_file", metavar="CONTROLLER.json")
-    sim.add_argument("--steps", type=int, default=20, help="steps per run (default 20)")
+    sim.add_argument("--steps", type=positive_integer, default=20,
+                     help="steps per run (default 20)")
     sim.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
-    sim.add_argument("--runs", type=int, default=1,
+    sim.add_argument("--runs", type=positive_integer, default=1,
                      help="number of runs; with more than one, print the fraction of runs "
                           "that show the objective's finite-horizon witness")
+    add_limit_arguments(sim)
     tr = sub.add_parser("translate", help="translate LTL to a deterministic parity automaton",
                         description="Print the min-even deterministic parity automaton of an "
                                     "LTL formula in HOA format (like Spot's ltl2tgba -D -P -H).")
@@ -120,22 +124,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     command = {"check": _check, "verify": _verify, "simulate": _simulate,
                "translate": _translate}[args.command]
-    try:
-        return command(args)
-    except (InputError, NotApplicable) as err:
-        print(f"almostsure: error: {err}", file=sys.stderr)
-        return EXIT_ERROR
-    except LimitReached as err:             # --max-states while verify or simulate load the model
-        print(f"almostsure: stopped: {err}", file=sys.stderr)
-        return EXIT_LIMIT
-    except BrokenPipeError:                 # output piped into a command that stopped reading
-        sys.stderr.close()
-        return EXIT_ERROR
+    return run_command(command, args, (InputError, NotApplicable))
 
 
 def _check(args: argparse.Namespace) -> int:
     start = time.perf_counter()
     _check_engine_options(args)
+    outputs = command_files(args)
     display = ProgressDisplay(enabled=not args.quiet and not args.json)
     try:
         with counting_nodes() as nodes, \
@@ -146,14 +141,15 @@ def _check(args: argparse.Namespace) -> int:
             solution = _solve(loaded, args, display)
             checked, check_message, check_time = _check_witness(loaded, solution, args, display)
     except LimitReached as err:
+        outputs.commit({})                  # no earlier run's file passes for this run's
         print(f"almostsure: stopped: {err} during {display.phase}; statistics so far: "
               f"{_one_line(display.stats)}", file=sys.stderr)
         return EXIT_LIMIT
     if checked is False:
-        return EXIT_ERROR
+        return EXIT_INTERNAL
     times = {"parse": parse_time, **solution.times, "check": check_time}
     times["total"] = time.perf_counter() - start
-    _write_outputs(args, loaded, solution)
+    _write_outputs(args, loaded, solution, outputs)
     if args.json:
         print(json.dumps(result_object(loaded, args, solution, checked, times), indent=1))
     else:
@@ -225,16 +221,19 @@ def _check_witness(loaded: Loaded | SymbolicLoaded, solution: Solution,
     return result.ok, result.message, time.perf_counter() - t0
 
 
-def _write_outputs(args: argparse.Namespace, loaded: Loaded, solution: Solution) -> None:
-    name = loaded.name
+def _write_outputs(args: argparse.Namespace, loaded: Loaded, solution: Solution,
+                   outputs: OutputSet) -> None:
+    """Put the outputs this run produced in place together (the others are removed)."""
+    name, texts = loaded.name, {}
     if solution.controller is not None:
         if args.controller:
-            write_controller(args.controller, solution.controller, name)
+            texts["--controller"] = controller_text(solution.controller, name)
         if args.dot:
-            write_atomically(args.dot, controller_to_dot(solution.controller, name))
+            texts["--dot"] = controller_to_dot(solution.controller, name)
     if args.shield and getattr(solution, "product", None) is not None:
         text = json.dumps(shield(loaded.pomdp, solution.product, solution.region), indent=1)
-        write_atomically(args.shield, text + "\n")
+        texts["--shield"] = text + "\n"
+    outputs.commit(texts)
 
 
 def _one_line(stats: dict[str, int]) -> str:
@@ -303,35 +302,41 @@ def _report(loaded: Loaded, file: str, solution: Solution, check_message: str,
 
 
 def _verify(args: argparse.Namespace) -> int:
-    loaded = load_model(args)
-    controller = read_controller(args.controller_file, loaded.pomdp)
-    result = check_controller(loaded.pomdp, controller)
+    command_files(args)
+    with Limits(args.timeout, args.max_memory):
+        loaded = load_model(args)
+        controller = read_controller(args.controller_file, loaded.pomdp)
+        result = check_controller(loaded.pomdp, controller)
     print(result.explain())
     return EXIT_WINNING if result.ok else EXIT_NOT_WINNING
 
 
 def _simulate(args: argparse.Namespace) -> int:
-    loaded = load_model(args)
-    g = loaded.pomdp
-    controller = read_controller(args.controller_file, g)
-    rng = random.Random(args.seed)
-    witnesses = 0
-    for run in range(args.runs):
+    """One trace, printed as it runs, or the count of witnesses over ``--runs`` traces (no
+    trace is kept whole)."""
+    command_files(args)
+    with Limits(args.timeout, args.max_memory):
+        loaded = load_model(args)
+        g = loaded.pomdp
+        controller = read_controller(args.controller_file, g)
+        rng = random.Random(args.seed)
+        traces = (simulate(g, controller, args.steps, rng, loaded.probabilities)
+                  for _ in range(args.runs))
         try:
-            trace = simulate(g, controller, args.steps, rng, loaded.probabilities)
+            if args.runs == 1:
+                print("time | state | observation | node | action | support size | priority")
+                for step in next(traces):
+                    print(f"{step.time} | {g.states[step.state]} | "
+                          f"{g.observations[step.observation]} | {step.node} | "
+                          f"{step.action or '-'} | {step.support_size} | {step.priority}")
+                return EXIT_WINNING
+            witnesses = sum(witnessed(trace, args.steps, loaded.reach_target)
+                            for trace in traces)
         except ValueError as err:
             raise InputError(str(err), args.controller_file) from None
-        witnesses += witnessed(g, trace, loaded.reach_target)
-        if args.runs == 1:
-            print("time | state | observation | node | action | support size | priority")
-            for step in trace:
-                print(f"{step.time} | {g.states[step.state]} | {g.observations[step.observation]}"
-                      f" | {step.node} | {step.action or '-'} | {step.support_size} | "
-                      f"{step.priority}")
-    if args.runs > 1:
-        what = "reached the target" if loaded.reach_target is not None else \
-            "had an even minimum priority over the second half"
-        print(f"{witnesses} of {args.runs} runs {what} ({witnesses / args.runs:.3f})")
+    what = "reached the target" if loaded.reach_target is not None else \
+        "had an even minimum priority over the second half"
+    print(f"{witnesses} of {args.runs} runs {what} ({witnesses / args.runs:.3f})")
     return EXIT_WINNING
 
 

@@ -16,8 +16,6 @@ from __future__ import annotations
 
 import json
 import os
-import tempfile
-from pathlib import Path
 from typing import Any
 
 from .errors import InputError
@@ -37,21 +35,9 @@ def controller_to_json(controller: Controller, model: str) -> dict[str, Any]:
             "nodes": nodes, "updates": updates}
 
 
-def write_atomically(path: str | os.PathLike, text: str) -> None:
-    """Write ``text`` to ``path`` through a temporary file, so no partial file is left behind."""
-    target = Path(path)
-    fd, tmp = tempfile.mkstemp(dir=target.parent or ".", prefix=f".{target.name}.")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as out:
-            out.write(text)
-        os.replace(tmp, target)
-    except BaseException:
-        os.unlink(tmp)
-        raise
-
-
-def write_controller(path: str | os.PathLike, controller: Controller, model: str) -> None:
-    write_atomically(path, json.dumps(controller_to_json(controller, model), indent=1) + "\n")
+def controller_text(controller: Controller, model: str) -> str:
+    """The controller file's text (``outputs.py`` writes it)."""
+    return json.dumps(controller_to_json(controller, model), indent=1) + "\n"
 
 
 def read_controller(path: str | os.PathLike, model: ExplicitPomdp | None = None) -> Controller:

@@ -6,11 +6,15 @@ polls the resident set size and the live BDD nodes every 20 ms and signals the m
 (SIGUSR1, SIGUSR2) when one exceeds its limit; raising there, rather than letting an allocation fail under RLIMIT_AS, leaves enough
 memory to unwind and report.  Either way :class:`LimitReached` is raised in the main thread.
 ``--max-states`` is checked by the explicit builders themselves (:func:`check_states`).
+:func:`add_limit_arguments` and :func:`positive_integer` read the limits' values: positive,
+finite, ASCII digits only.
 """
 
 from __future__ import annotations
 
+import argparse
 import os
+import re
 import resource
 import signal
 import threading
@@ -18,7 +22,14 @@ from collections.abc import Callable
 from types import TracebackType
 from typing import Any
 
+from .textfile import quote
+
 POLL_SECONDS = 0.02
+MAX_SECONDS = 10**9
+"""The largest ``--timeout`` (about 31 years; larger values overflow the system's timer)."""
+MAX_DIGITS = 18
+_INTEGER = re.compile(r"[0-9]{1,%d}" % MAX_DIGITS)
+_SECONDS = re.compile(r"([0-9]+\.?[0-9]*|\.[0-9]+)([eE][-+]?[0-9]{1,3})?")
 
 
 class LimitReached(Exception):
@@ -35,6 +46,30 @@ def check_states(count: int, limit: int | None, what: str, statistics: str) -> N
     if limit is not None and count > limit:
         raise StateLimitReached(f"limit of {limit} states (--max-states) reached by {what} "
                                 f"({statistics})")
+
+
+def add_limit_arguments(parser: argparse.ArgumentParser) -> None:
+    """``--timeout`` and ``--max-memory``, for every subcommand that reads a model."""
+    parser.add_argument("--timeout", type=positive_seconds, metavar="SECONDS",
+                        help="stop cleanly (exit status 3) after this many seconds")
+    parser.add_argument("--max-memory", type=positive_integer, metavar="MB",
+                        help="stop cleanly (exit status 3) when the process needs more memory "
+                             "than this")
+
+
+def positive_integer(text: str) -> int:
+    """An option value that must be a positive integer (ASCII digits, at most 18 of them)."""
+    if not _INTEGER.fullmatch(text) or int(text) < 1:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, found {quote(text)}")
+    return int(text)
+
+
+def positive_seconds(text: str) -> float:
+    """A ``--timeout`` value: a positive, finite number of seconds up to :data:`MAX_SECONDS`."""
+    if not _SECONDS.fullmatch(text) or not 0 < float(text) <= MAX_SECONDS:
+        raise argparse.ArgumentTypeError(f"expected a positive number of seconds, at most "
+                                         f"{MAX_SECONDS}, found {quote(text)}")
+    return float(text)
 
 
 def resident_mb() -> float:

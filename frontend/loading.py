@@ -29,6 +29,7 @@ from .automata.zielonka import to_parity
 from .cassandra import read_cassandra
 from .drn import read_drn
 from .errors import InputError
+from .limits import positive_integer
 from .ir import Automaton, ExplicitModel, ExplicitPomdp
 from .ltl.translate import atom_expressions, atoms, translate
 from .pps import read_pps
@@ -112,21 +113,10 @@ def add_model_arguments(parser: argparse.ArgumentParser) -> None:
     group.add_argument("--disabled-to-sink", action="store_true",
                        help="PRISM models: allow states with the same observation to enable "
                             "different actions; playing a disabled action then loses")
-    group.add_argument("--max-states", type=_positive, metavar="N",
+    group.add_argument("--max-states", type=positive_integer, metavar="N",
                        help="explicit engine: stop cleanly (exit status 3) when building the "
                             "model, the belief supports or the belief product creates more "
                             "than N states (default: no limit)")
-
-
-def _positive(text: str) -> int:
-    """An option value that must be a positive integer."""
-    try:
-        value = int(text)
-    except ValueError:
-        value = 0
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, found {text!r}")
-    return value
 
 
 def load_model(args: argparse.Namespace) -> Loaded:

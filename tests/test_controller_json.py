@@ -9,15 +9,17 @@ import pytest
 
 from examples import EXAMPLES
 from explicit.solver import solve
-from frontend.controller_json import (FORMAT, controller_from_json, controller_to_json,
-                                      read_controller, write_controller)
+from frontend.controller_json import (FORMAT, controller_from_json, controller_text,
+                                      controller_to_json, read_controller)
 from frontend.errors import InputError
+from frontend.outputs import OutputSet
 
 
 def test_round_trip_is_exact(tmp_path: Path) -> None:
     controller = solve(EXAMPLES["E6"].pomdp).controller
     path = tmp_path / "c.json"
-    write_controller(path, controller, "E6")
+    OutputSet({"--controller": str(path)}, {}).commit(
+        {"--controller": controller_text(controller, "E6")})
     again = read_controller(path)
     assert again == controller
     assert controller_to_json(again, "E6") == json.loads(path.read_text(encoding="utf-8"))

@@ -1,0 +1,109 @@
+"""Exit statuses of the ``almostsure`` command, and the one line that explains each failure.
+
+0 winning (``verify``: accepted), 1 not winning (rejected), 2 bad input or usage, 3 stopped
+by a limit (or out of memory), 4 internal error (the traceback is saved to a file the line
+names), 130 interrupted (Ctrl-C), 143 terminated (SIGTERM).  Standard output and standard
+error never fail on a character they cannot encode (it is written as an escape), and a full
+or closed standard output is a one-line error.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import signal
+import sys
+import tempfile
+import traceback
+from collections.abc import Callable
+
+from .errors import InputError, printable
+from .limits import LimitReached
+
+EXIT_WINNING, EXIT_NOT_WINNING, EXIT_ERROR, EXIT_LIMIT, EXIT_INTERNAL = 0, 1, 2, 3, 4
+EXIT_INTERRUPTED, EXIT_TERMINATED = 128 + signal.SIGINT, 128 + signal.SIGTERM
+
+
+class Terminated(BaseException):
+    """SIGTERM, raised in the main thread like KeyboardInterrupt (so clean-ups run)."""
+
+
+def run_command(command: Callable[[argparse.Namespace], int], args: argparse.Namespace,
+                user_errors: tuple[type[Exception], ...] = (InputError,)) -> int:
+    """``command(args)``'s status, or the status and one stderr line of what stopped it."""
+    for stream in (sys.stdout, sys.stderr):
+        if hasattr(stream, "reconfigure"):
+            stream.reconfigure(errors="backslashreplace")
+    previous = signal.signal(signal.SIGTERM, _terminate)
+    try:
+        status = command(args)
+        sys.stdout.flush()
+        return status
+    except user_errors as err:
+        return _report("error", err, EXIT_ERROR)
+    except LimitReached as err:             # --max-states while verify or simulate load the model
+        return _report("stopped", err, EXIT_LIMIT)
+    except MemoryError:
+        return _report("stopped", "out of memory", EXIT_LIMIT)
+    except KeyboardInterrupt:
+        return _report("stopped", "interrupted", EXIT_INTERRUPTED)
+    except Terminated:
+        return _report("stopped", "terminated (SIGTERM)", EXIT_TERMINATED)
+    except OSError as err:
+        if err.filename is not None or not _is_stdout_error():
+            return _internal(err)
+        _silence_stdout()
+        return _report("error", f"cannot write the standard output: {err.strerror}",
+                       EXIT_ERROR)
+    except Exception as err:                # noqa: BLE001 - every other failure is a bug
+        return _internal(err)
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+def _terminate(signum: int, frame: object) -> None:
+    raise Terminated
+
+
+def _report(kind: str, what: object, status: int) -> int:
+    print(f"almostsure: {kind}: {what}", file=sys.stderr)
+    return status
+
+
+def _internal(err: BaseException) -> int:
+    """One line naming the exception and the file its traceback was saved to."""
+    text = "".join(traceback.format_exception(err))
+    try:
+        fd, path = tempfile.mkstemp(prefix="almostsure-traceback-", suffix=".txt")
+        with os.fdopen(fd, "w", encoding="utf-8", errors="backslashreplace") as out:
+            out.write(text)
+        where = f"traceback saved to {path}"
+    except OSError as save_error:
+        where = f"traceback not saved ({save_error.strerror})"
+    try:
+        message = printable(str(err))[:200]
+    except Exception:                       # noqa: BLE001 - str() of a broken exception
+        message = "?"
+    return _report("internal error", f"{type(err).__name__}: {message}; {where}",
+                   EXIT_INTERNAL)
+
+
+def _is_stdout_error() -> bool:
+    """Whether standard output fails: a broken pipe or a full device."""
+    try:
+        sys.stdout.flush()
+    except OSError:
+        return True
+    return False
+
+
+def _silence_stdout() -> None:
+    """Send what is left of standard output to /dev/null, so that the interpreter's own flush
+    at exit does not fail a second time."""
+    try:
+        fd = sys.stdout.fileno()
+    except (OSError, ValueError):
+        return
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(devnull, fd)
+    os.close(devnull)
