@@ -4,7 +4,8 @@
 by a limit (or out of memory), 4 internal error (the traceback is saved to a file the line
 names), 130 interrupted (Ctrl-C), 143 terminated (SIGTERM).  Standard output and standard
 error never fail on a character they cannot encode (it is written as an escape), and a full
-or closed standard output is a one-line error.
+standard output (an ``OSError`` without a file name: reading and writing files give
+:class:`InputError`) is a one-line error.
 """
 
 from __future__ import annotations
@@ -49,8 +50,11 @@ def run_command(command: Callable[[argparse.Namespace], int], args: argparse.Nam
         return _report("stopped", "interrupted", EXIT_INTERRUPTED)
     except Terminated:
         return _report("stopped", "terminated (SIGTERM)", EXIT_TERMINATED)
-    except OSError as err:
-        if err.filename is not None or not _is_stdout_error():
+    except BrokenPipeError:                 # output piped into a command that stopped reading
+        _silence_stdout()
+        return EXIT_ERROR
+    except OSError as err:                  # files are InputErrors: this is standard output
+        if err.filename is not None:
             return _internal(err)
         _silence_stdout()
         return _report("error", f"cannot write the standard output: {err.strerror}",
@@ -86,15 +90,6 @@ def _internal(err: BaseException) -> int:
         message = "?"
     return _report("internal error", f"{type(err).__name__}: {message}; {where}",
                    EXIT_INTERNAL)
-
-
-def _is_stdout_error() -> bool:
-    """Whether standard output fails: a broken pipe or a full device."""
-    try:
-        sys.stdout.flush()
-    except OSError:
-        return True
-    return False
 
 
 def _silence_stdout() -> None:

@@ -1,33 +1,71 @@
-"""Reading user text files, with the project's errors: one function for every reader."""
+"""Reading user text files, with the project's errors: one function for every reader.
+
+Files are read in chunks of 1 MB, so that ``--timeout`` and ``--max-memory`` stop the read
+of a FIFO or of ``/dev/zero``, and no file may exceed :data:`MAX_INPUT_BYTES`; ``-`` is the
+standard input.  Line endings may be LF, CRLF or CR (old Mac files): the readers see LF.
+"""
 
 from __future__ import annotations
 
+import codecs
 import os
+import sys
 from collections.abc import Sequence
-from pathlib import Path
 
 from .errors import InputError
 
+STDIN = "-"
+CHUNK_BYTES = 2**20
+MAX_INPUT_BYTES = 64 * 2**20
+"""The largest input file (64 MB; the largest model of the suites is under 5 MB)."""
+
 
 def read_text(path: str | os.PathLike) -> str:
-    """The text of ``path`` as UTF-8 (an optional byte-order mark is skipped).
+    """The text of ``path`` (``-``: standard input) as UTF-8 (an optional byte-order mark is
+    skipped), with every line ending made LF.
 
-    A file that cannot be read, or an undecodable byte (located at its line and column, in
-    characters), is an :class:`InputError`.
+    A file that cannot be read, is too large, or holds an undecodable byte (located at its
+    line and column, in characters) is an :class:`InputError`.
     """
     file = str(path)
+    decoder = codecs.getincrementaldecoder("utf-8-sig")()
+    chunks: list[bytes] = []
+    parts: list[str] = []
+    size = 0
     try:
-        data = Path(path).read_bytes()
+        with (open(sys.stdin.fileno(), "rb", closefd=False) if file == STDIN
+              else open(path, "rb")) as stream:
+            while chunk := stream.read(CHUNK_BYTES):
+                size += len(chunk)
+                if size > MAX_INPUT_BYTES:
+                    raise InputError(f"the file is larger than {MAX_INPUT_BYTES // 2**20} MB, "
+                                     "expected a smaller input file", file)
+                chunks.append(chunk)
+                parts.append(_decoded(decoder, chunk, chunks, file))
+            parts.append(_decoded(decoder, b"", chunks, file, final=True))
     except OSError as err:
         raise InputError(f"cannot read file: {err.strerror}", file) from None
+    text = "".join(parts)
+    return text.replace("\r\n", "\n").replace("\r", "\n") if "\r" in text else text
+
+
+def _decoded(decoder: codecs.IncrementalDecoder, chunk: bytes, chunks: list[bytes], file: str,
+             final: bool = False) -> str:
+    """The next piece of text; an undecodable byte is located in the whole of ``chunks``."""
     try:
-        return data.decode("utf-8-sig")
+        return decoder.decode(chunk, final)
     except UnicodeDecodeError as err:
-        line_start = data.rfind(b"\n", 0, err.start) + 1
-        line = data.count(b"\n", 0, err.start) + 1
-        column = len(data[line_start:err.start].decode("utf-8", errors="replace")) + 1
-        raise InputError(f"invalid UTF-8 byte 0x{data[err.start]:02x}, expected a UTF-8 text "
-                         f"file", file, line, column) from None
+        failure = err
+    data = b"".join(chunks)
+    try:
+        data.decode("utf-8-sig")             # the same first error, at its offset in the file
+    except UnicodeDecodeError as err:
+        failure = err
+    line_start = data.rfind(b"\n", 0, failure.start) + 1
+    line = data.count(b"\n", 0, failure.start) + 1
+    column = len(data[line_start:failure.start].decode("utf-8", errors="replace")) + 1
+    raise InputError(f"invalid UTF-8 byte 0x{data[failure.start]:02x}, expected a UTF-8 text "
+                     f"file", file, line, column)
 
 
 def listing(names: Sequence[str], limit: int = 10) -> str:
