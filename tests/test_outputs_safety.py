@@ -263,28 +263,21 @@ def test_the_commit_waits_for_the_folder_lock(tmp_path: Path) -> None:
 # ---- real processes: signals and concurrency ------------------------------------------------
 
 
-def _wait_for_the_analysis(pid: int) -> None:
-    """Until the process has imported the engines (CUDD is mapped), and a second more."""
-    maps = Path(f"/proc/{pid}/maps")
-    deadline = time.monotonic() + 60
-    while "cudd" not in maps.read_text(encoding="utf-8") and time.monotonic() < deadline:
-        time.sleep(0.05)
-    time.sleep(1)
-
-
 @pytest.mark.parametrize("signum, status, line", [
     (signal.SIGINT, 130, "almostsure: stopped: interrupted\n"),
     (signal.SIGTERM, 143, "almostsure: stopped: terminated (SIGTERM)\n"),
 ])
 def test_a_signal_gives_one_line_and_keeps_the_previous_outputs(
         signum: int, status: int, line: str, previous: Path, tmp_path: Path) -> None:
-    model = tmp_path / "blind.txt"
-    model.write_text(blind_model(30), encoding="utf-8")
+    model = tmp_path / "blind.txt"           # a FIFO: the run is past its start-up once
+    os.mkfifo(model)                         # it reads the model
     before = checksums(previous, tmp_path)
     process = subprocess.Popen([sys.executable, "-m", "frontend.cli", "check", str(model),
                                 "--quiet", *outputs(previous)], cwd=ROOT, text=True,
                                stdout=subprocess.PIPE, stderr=subprocess.PIPE)
-    _wait_for_the_analysis(process.pid)
+    with open(model, "w", encoding="utf-8") as writer:
+        writer.write(blind_model(30))        # a run of minutes
+    time.sleep(1)
     process.send_signal(signum)
     out, err = process.communicate(timeout=30)
     assert (process.returncode, out, err) == (status, "", line)
