@@ -72,7 +72,7 @@ import re
 from pathlib import PurePath
 
 from frontend.errors import InputError, line_column
-from frontend.textfile import quote, read_text
+from frontend.textfile import ascii_digits, quote, read_text
 from frontend.ir import ExplicitModel
 
 RESERVED = frozenset(("discount", "values", "states", "actions", "observations", "T", "O", "R",
@@ -198,7 +198,8 @@ class _Parser:
             return "end of file"
         shown = quote(self.texts[index])
         if kind == "bad":
-            if self.texts[index] == "." and self.text[self.offsets[index] + 1:][:1].isdigit():
+            if self.texts[index] == "." and ascii_digits(
+                    self.text[self.offsets[index] + 1:][:1]):
                 return f"{shown} (a number needs a digit before the point, as in 0.5)"
             return f"{shown} (not allowed outside a comment)"
         return shown

@@ -24,12 +24,13 @@ from pathlib import Path
 
 from .errors import InputError
 from .ir import ExplicitModel
-from .textfile import read_text
+from .textfile import ascii_digits, read_text
 
 _TOLERANCE = 1e-6
-_STATE = re.compile(r"state\s+(\d+)\s*(\{\s*(\d+)\s*\})?\s*(\[[^\]]*\])?\s*(.*)$")
+_STATE = re.compile(r"state\s+([0-9]+)\s*(\{\s*([0-9]+)\s*\})?\s*(\[[^\]]*\])?\s*(.*)$")
 _ACTION = re.compile(r"action\s+(\S+)\s*(\[[^\]]*\])?\s*$")
-_TRANSITION = re.compile(r"(\d+)\s*:\s*(\S+)\s*$")
+_TRANSITION = re.compile(r"([0-9]+)\s*:\s*(\S+)\s*$")
+_MAX_DIGITS = 1000
 _HEADERS = ("@type", "@value_type", "@parameters", "@reward_models", "@nr_states", "@nr_choices",
             "@model", "@placeholders")
 
@@ -66,7 +67,8 @@ def parse_drn(text: str, file: str = "<input>") -> ExplicitModel:
             if not match or not states or not actions[-1]:
                 raise InputError(f"expected 'state', 'action' or '<target> : <probability>', "
                                  f"found {line[:40]!r}", file, n, 1)
-            actions[-1][-1][1].append((int(match.group(1)), _probability(match.group(2), n, file)))
+            actions[-1][-1][1].append((_number(match.group(1), n, file),
+                                       _probability(match.group(2), n, file)))
     return _model(states, actions, kind, header, file)
 
 
@@ -94,13 +96,21 @@ def _state(line: str, n: int, expected: int, kind: str, file: str):
     if not match:
         raise InputError("expected 'state <id> {<observation>} [<rewards>] [init] [labels]'",
                          file, n, 1)
-    if int(match.group(1)) != expected:
+    if _number(match.group(1), n, file) != expected:
         raise InputError(f"expected state {expected} (states are numbered in order), found "
                          f"state {match.group(1)}", file, n, 1)
     if kind == "POMDP" and match.group(3) is None:
         raise InputError("expected an observation '{<id>}' after the state id", file, n, 1)
-    observation = int(match.group(3)) if match.group(3) is not None else None
+    observation = _number(match.group(3), n, file) if match.group(3) is not None else None
     return expected, observation, match.group(5).split()
+
+
+def _number(text: str, n: int, file: str) -> int:
+    """A state, observation or count (ASCII digits); more than 1000 digits is refused."""
+    if len(text.lstrip("0")) > _MAX_DIGITS:
+        raise InputError(f"number of {len(text)} digits, expected at most {_MAX_DIGITS} digits",
+                         file, n, 1)
+    return int(text)
 
 
 def _probability(text: str, n: int, file: str) -> float:
@@ -172,9 +182,9 @@ def _check_count(header: dict[str, tuple[str, int]], key: str, found: int, what:
     if key not in header:
         return
     value, line = header[key]
-    if not value.isdigit():
+    if not ascii_digits(value):
         raise InputError(f"expected a number after {key}, found {value[:40]!r}", file, line, 1)
-    if int(value) != found:
+    if _number(value, line, file) != found:
         raise InputError(f"{key} announces {int(value)} {what}, but the model has {found}",
                          file, line, 1)
 

@@ -12,6 +12,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Union
 
+INT_LIMIT = 2**31 - 1
+"""The largest integer literal of models and properties (PRISM's ints are Java's)."""
+
 
 @dataclass(frozen=True)
 class Pos:

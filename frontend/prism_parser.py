@@ -33,9 +33,9 @@ from lark import Lark, Token, Transformer
 from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedInput, UnexpectedToken
 
 from frontend.errors import InputError, line_column
-from frontend.textfile import quote, read_text
-from frontend.prism_ast import (Assignment, Binary, Branch, Call, Command, Constant, Expr,
-                                Formula, Ite, Label, LabelRef, Literal, Module, Name,
+from frontend.textfile import bounded_int, quote, read_text
+from frontend.prism_ast import (INT_LIMIT, Assignment, Binary, Branch, Call, Command,
+                                Constant, Expr, Formula, Ite, Label, LabelRef, Literal, Module, Name,
                                 Observable, ObservableVariable, Pos, Program, RenamedModule,
                                 RewardItem, Rewards, Unary, Variable)
 
@@ -248,7 +248,6 @@ _EXPRESSION_START = frozenset({"IDENT", "INT", "FLOAT", "QUOTED", "TRUE", "FALSE
 _OPERATORS = frozenset({"QMARK", "IMPLIES", "IFF", "OR", "AND", "EQ", "NE", "LT", "LE", "GT",
                         "GE", "PLUS", "MINUS", "TIMES", "DIVIDE"})
 _TOP_LEVEL = frozenset({"MODULE", "CONST", "FORMULA", "LABEL", "GLOBAL", "REWARDS"})
-INT_LIMIT = 2**31 - 1
 
 
 def parse_program(text: str, file: str = "<input>") -> Program:
@@ -474,7 +473,7 @@ class _Builder(Transformer):
 
     def int_literal(self, children: list) -> Literal:
         token = children[0]
-        value = int(token.value)
+        value = bounded_int(token.value, INT_LIMIT)
         if value > INT_LIMIT:
             raise _Refused(f"integer literal {quote(token.value)} is too large, expected at "
                            f"most {INT_LIMIT}", _pos(token))

@@ -22,6 +22,7 @@ from dataclasses import dataclass, field, replace
 from typing import Any, Callable, Mapping
 
 from frontend.errors import InputError
+from frontend.textfile import quote
 from frontend.prism_ast import (Assignment, Binary, Branch, Call, Command, Expr, Ite, LabelRef,
                                 Literal, Module, Name, Pos, Program, RenamedModule, Unary,
                                 Variable)
@@ -36,6 +37,8 @@ _ARITY = {"min": (1, None), "max": (1, None), "floor": (1, 1), "ceil": (1, 1), "
 _ARTICLE = {"int": "an int", "double": "a double", "bool": "a Boolean"}
 _MODEL_ARTICLE = {"mdp": "an mdp", "dtmc": "a dtmc"}
 _INT_VALUE = re.compile(r"[+-]?[0-9]+")
+MAX_INT_BITS = 4096
+"""The largest int a constant expression may reach (bits); PRISM's own ints have 32."""
 _DOUBLE_VALUE = re.compile(r"[+-]?([0-9]+(\.[0-9]*)?|\.[0-9]+)([eE][+-]?[0-9]+)?")
 
 
@@ -90,7 +93,7 @@ def int_power(a: int, b: int, pos: tuple[int, int]) -> int:
     if b < 0:
         raise EvalError(f"negative exponent {b} in pow of two ints (write pow(x, y) with a "
                          "double to get a double)", pos)
-    if b > 64 and abs(a) > 1:
+    if abs(a) > 1 and (b > 64 or (abs(a).bit_length() - 1) * b > MAX_INT_BITS):
         raise EvalError(f"integer overflow in pow({a}, {b})", pos)
     return a ** b
 
@@ -184,7 +187,10 @@ def call_spec(func: str, types: list[str]
 
 
 def literal(value: Any, typ: str) -> Code:
-    """The code of a constant value."""
+    """The code of a constant value; OverflowError for an int of more than
+    :data:`MAX_INT_BITS` bits."""
+    if typ == "int" and not isinstance(value, bool) and abs(value).bit_length() > MAX_INT_BITS:
+        raise OverflowError(f"an int of {value.bit_length()} bits")
     if typ == "bool":
         return Code("True" if value else "False", "bool", _P_ATOM, True, bool(value))
     if typ == "double":
@@ -450,7 +456,11 @@ class Semantics:
         """The command-line value of constant ``name``, checked against its type."""
         text = self.given[name]
         if typ == "int" and _INT_VALUE.fullmatch(text):
-            return literal(int(text), "int")
+            try:
+                return literal(int(text), "int")
+            except (OverflowError, ValueError):         # beyond MAX_INT_BITS, or 4300 digits
+                raise self.error(f"value {quote(text)} given for constant '{name}' is too "
+                                 f"large, expected at most {MAX_INT_BITS} bits", pos) from None
         if typ == "double" and _DOUBLE_VALUE.fullmatch(text):
             return literal(float(text), "double")
         if typ == "bool" and text in ("true", "false"):
@@ -911,12 +921,11 @@ class Semantics:
         if all(a.const for a in args):
             values = [a.value for a in args] + ([pos] if with_pos else [])
             try:
-                value = impl(*values)
+                return literal(impl(*values), typ)
             except EvalError as err:
                 raise self.error(err.message, e.pos) from None
             except (OverflowError, ValueError):
                 raise self.error(f"arithmetic overflow in '{func}'", e.pos) from None
-            return literal(value, typ)
         srcs = [a.src for a in args] + ([repr(pos)] if with_pos else [])
         return Code(f"{src_name}({', '.join(srcs)})", typ, _P_ATOM)
 

@@ -60,9 +60,9 @@ from lark import Lark, Token, Transformer, v_args
 from lark.exceptions import UnexpectedCharacters, UnexpectedToken, VisitError
 
 from frontend.errors import InputError, line_column
-from frontend.textfile import read_text
-from frontend.prism_ast import (Binary, Call, Constant, Expr, Ite, LabelRef, Literal, Name, Pos,
-                                Unary)
+from frontend.textfile import ascii_digits, bounded_int, quote, read_text
+from frontend.prism_ast import (INT_LIMIT, Binary, Call, Constant, Expr, Ite, LabelRef, Literal,
+                                Name, Pos, Unary)
 
 # --------------------------------------------------------------------------------- LTL tree
 
@@ -325,7 +325,7 @@ PLUS: "+"
 MINUS: "-"
 TIMES: "*"
 DIVIDE: "/"
-NUMBER: /(\d*\.)?\d+([eE][-+]?\d+)?/
+NUMBER: /([0-9]*\.)?[0-9]+([eE][-+]?[0-9]+)?/
 NAME: /[A-Za-z_][A-Za-z0-9_]*/
 LABEL: /"[^"\\\n]+"/
 LINE_COMMENT: /\/\/[^\n]*/
@@ -394,8 +394,8 @@ def select_property(props: Sequence[Property], name_or_index: str, file: str) ->
     """The property ``name_or_index`` names: a 1-based index as PRISM's ``-prop N``, or the name
     of a property ``"name": ...`` (quotes optional).  The error lists what exists."""
     choice = name_or_index.strip()
-    if choice.isdigit():
-        if 1 <= int(choice) <= len(props):
+    if ascii_digits(choice):
+        if 1 <= bounded_int(choice, len(props)) <= len(props):
             return props[int(choice) - 1]
         wanted = f"property {choice}"
     else:
@@ -618,7 +618,12 @@ class _Builder(Transformer):
 
     def number(self, meta, token: Token) -> Literal:
         text = str(token)
-        value = float(text) if any(c in text for c in ".eE") else int(text)
+        if any(c in text for c in ".eE"):
+            return Literal(float(text), _pos(meta))
+        value = bounded_int(text, INT_LIMIT)
+        if value > INT_LIMIT:
+            raise self._error(f"integer literal {quote(text)} is too large, expected at most "
+                              f"{INT_LIMIT}", _pos(meta))
         return Literal(value, _pos(meta))
 
     def true(self, meta) -> Literal:

@@ -68,6 +68,18 @@ def _decoded(decoder: codecs.IncrementalDecoder, chunk: bytes, chunks: list[byte
                      f"file", file, line, column)
 
 
+def bounded_int(digits: str, limit: int) -> int:
+    """The value of ``digits`` (ASCII digits), or ``limit + 1`` when it exceeds ``limit``: a
+    huge literal is never converted (Python refuses more than 4300 digits)."""
+    significant = digits.lstrip("0")
+    return int(significant or "0") if len(significant) <= len(str(limit)) else limit + 1
+
+
+def ascii_digits(text: str) -> bool:
+    """Only ASCII digits (``str.isdigit`` also accepts superscripts such as ``²``)."""
+    return text.isascii() and text.isdigit()
+
+
 def listing(names: Sequence[str], limit: int = 10) -> str:
     """``names`` for a message, comma-separated; past ``limit`` of them, ``...``."""
     return ", ".join(names[:limit]) + (", ..." if len(names) > limit else "")

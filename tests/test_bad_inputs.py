@@ -87,6 +87,9 @@ CASES: dict[str, Case] = {
         "{file}:3:10: expected a preamble line (discount:, values:, states:, actions:, "
         "observations:), 'start', 'T', 'O', 'R' or the end of the file, found '\\x00' (not "
         "allowed outside a comment)"),
+    "cassandra_superscript_count.pomdp": Case(
+        "{file}:3:9: expected a number of states or state names after 'states:', found '²' "
+        "(not allowed outside a comment)"),
     "cassandra_sum_not_one.pomdp": Case(
         "{file}:7:5: expected the probabilities of T: a : s0 to sum to 1 (within 1e-05), found "
         "0.9 (last set here)"),
@@ -102,6 +105,8 @@ CASES: dict[str, Case] = {
     "cassandra_unknown_target.pomdp": Case(
         "--target: unknown state 's9', expected a state name of the file (states: s0, s1)",
         extra=("--target", "s9")),
+    "drn_arabic_digit.drn": Case(
+        "{file}:3:1: expected 'state <id> {<observation>} [<rewards>] [init] [labels]'"),
     "drn_count_mismatch.drn": Case(
         '{file}:4:1: @nr_states announces 5 states, but the model has 1'),
     "drn_duplicate_action.drn": Case("{file}:11:1: action a of state 0 is given twice"),
@@ -109,6 +114,7 @@ CASES: dict[str, Case] = {
     "drn_fraction.drn": Case("{file}:10:1: expected a probability, found '1/0'"),
     "drn_huge_number.drn": Case(
         '{file}:9:1: state 99999999999999999999999 does not exist (the model has 1 states)'),
+    "drn_huge_digits.drn": Case("{file}:5:1: number of 5000 digits, expected at most 1000 digits"),
     "drn_inf.drn": Case("{file}:10:1: probability inf is not between 0 and 1"),
     "drn_nan.drn": Case("{file}:10:1: probability nan is not between 0 and 1"),
     "drn_negative.drn": Case("{file}:10:1: probability 1.5 is not between 0 and 1"),
@@ -140,6 +146,8 @@ CASES: dict[str, Case] = {
         "{file}:10:8: state 0 is defined twice (first at line 8, column 8), expected one "
         "'State: 0'"),
     "hoa_empty.hoa": Case("{file}:1:1: expected an automaton ('HOA: v1'), found end of file"),
+    "hoa_huge_number.hoa": Case(
+        "{file}:2:9: number " + "9" * 197 + "... is too large, expected at most 2147483647"),
     "hoa_huge_states.hoa": Case(
         '{file}:2:9: number 99999999999999999999 is too large, expected at most 2147483647'),
     "hoa_no_header.hoa": Case(
@@ -152,6 +160,8 @@ CASES: dict[str, Case] = {
     "hoa_nul_byte.hoa": Case("{file}:2:10: unexpected character '\\x00', expected a HOA token"),
     "hoa_state_out_of_range.hoa": Case(
         "{file}:9:5: state 5 is out of range, expected a state number below 1 ('States: 1')"),
+    "hoa_superscript_digit.hoa": Case(
+        "{file}:5:27: unexpected character '²', expected a HOA token"),
     "hoa_truncated.hoa": Case(
         "{file}:10:1: expected an edge, 'State:' or '--END--', found end of file"),
     "hoa_undeclared_set.hoa": Case(
@@ -200,6 +210,9 @@ CASES: dict[str, Case] = {
     "ltl_empty.ltl": Case(
         "--ltl:1:1: expected '!', '(', '-', '<>', 'F', 'G', 'X', '[]', 'false', 'max', 'min', "
         '\'true\', a name, a number or a quoted name ("goal"), found end of input'),
+    "ltl_huge_literal.ltl": Case(
+        "--ltl:1:5: integer literal '" + "9" * 37 + "...' is too large, expected at most "
+        "2147483647"),
     "ltl_int_atom.ltl": Case("--ltl:1:6: a state formula must be Boolean, but (s + 1) is int"),
     "ltl_probability_inside.ltl": Case(
         "--ltl:1:3: expected '!', '(', '-', '<', '<=', '<>', '=', '>', '>=', 'F', 'G', 'X', "
@@ -252,6 +265,8 @@ CASES: dict[str, Case] = {
     "pps_states_first.txt": Case(
         "{file}:1:1: found STATES before OBSERVATIONS, expected 'OBSERVATIONS: [ ... ] #' "
         "earlier in the file"),
+    "pps_superscript_priority.txt": Case(
+        "{file}:2:13: expected a non-negative integer priority, found '²'"),
     "pps_truncated.txt": Case(
         "{file}:3:19: expected ',' or ']' after state entry, found end of file"),
     "pps_two_names.txt": Case(
@@ -287,6 +302,9 @@ CASES: dict[str, Case] = {
         "{file}:1:1: missing model type, expected 'pomdp', 'mdp' or 'dtmc' at the start of the "
         "file"),
     "prism_empty_range.prism": Case("{file}:4:3: empty range [3..1] for variable 'x'"),
+    "prism_huge_literal.prism": Case(
+        "{file}:3:15: integer literal '" + "9" * 37 + "...' is too large, expected at most "
+        "2147483647"),
     "prism_huge_range_blowup.prism": Case(
         "limit of 1000 states (--max-states) reached by the model's reachable states (1001 "
         "found, 999 expanded) during parse; statistics so far: none",
@@ -321,6 +339,7 @@ CASES: dict[str, Case] = {
     "prism_range_overflow.prism": Case(
         "{file}:4:11: integer literal '99999999999999999999999999999' is too large, expected "
         "at most 2147483647"),
+    "prism_pow_overflow.prism": Case("{file}:3:19: arithmetic overflow in 'pow'"),
     "prism_reserved_name.prism": Case(
         "{file}:4:13: expected one of 'const', 'ctmc', 'dtmc', 'formula', 'global', 'label', "
         "'mdp', 'module', 'nondeterministic', 'observable', 'observables', 'pomdp', 'popta', "
@@ -341,6 +360,9 @@ CASES: dict[str, Case] = {
         '{file}:2:1: duplicate property name "p" (first defined at line 1)'),
     "props_empty.props": Case(
         '{file}: no property in the file, expected one such as Pmax=? [ F "goal" ]'),
+    "props_huge_literal.props": Case(
+        "{file}:1:14: integer literal '" + "9" * 37 + "...' is too large, expected at most "
+        "2147483647"),
     "props_non_utf8.props": Case(
         '{file}:1:18: invalid UTF-8 byte 0xe9, expected a UTF-8 text file'),
     "props_nul_byte.props": Case(

@@ -59,7 +59,7 @@ from typing import Callable, Union
 from frontend.automata.emerson_lei import (Acc, AndAcc, ELAutomaton, FalseAcc, Fin, Inf, Letter,
                                            OrAcc, TrueAcc, acc_and, acc_or, parity_condition)
 from frontend.errors import InputError, line_column
-from frontend.textfile import read_text
+from frontend.textfile import ascii_digits, bounded_int, read_text
 from frontend.ir import Automaton
 
 _SHOWN_LENGTH = 40
@@ -307,7 +307,7 @@ class _Parser:
                 if len(digits) > 1 and digits[0] == "0":
                     raise self.error_at(f"invalid number '{digits}', expected an integer "
                                         "without leading zeros", pos)
-                if int(digits) > _MAX_INT:
+                if bounded_int(digits, _MAX_INT) > _MAX_INT:
                     raise self.error_at(f"number {digits} is too large, expected at most "
                                         f"{_MAX_INT}", pos)
                 tokens.append(_Token(INT, digits, pos))
@@ -854,8 +854,10 @@ def _shorten(text: str) -> str:
 
 def _named_condition(name: str, params: list[str]) -> tuple[Acc, int] | None:
     """The canonical condition and number of sets of ``acc-name: name params``, or None if the
-    name is not one of HOA's or its parameters do not fit."""
-    numbers = [int(p) for p in params if p.isdigit()]
+    name is not one of HOA's or its parameters do not fit (or are too large to check)."""
+    numbers = [bounded_int(p, _MAX_INT) for p in params if ascii_digits(p)]
+    if any(n > _MAX_CHECKED_SETS for n in numbers):
+        return None
     if name in ("Buchi", "co-Buchi"):  # Owl writes "co-Buchi 1"
         return (Inf(0) if name == "Buchi" else Fin(0)), 1
     if name == "all":
@@ -864,9 +866,9 @@ def _named_condition(name: str, params: list[str]) -> tuple[Acc, int] | None:
         return FalseAcc(), 0
     if name == "parity":
         if len(params) != 3 or params[0] not in ("min", "max") or params[1] not in (
-                "even", "odd") or not params[2].isdigit():
+                "even", "odd") or not ascii_digits(params[2]):
             return None
-        n = int(params[2])
+        n = numbers[0]
         return parity_condition(params[0] == "min", params[1] == "even", n), n
     if len(numbers) != len(params) or not numbers:
         return None
