@@ -437,6 +437,14 @@ def test_standard_input_is_a_model() -> None:
     assert done.stdout.splitlines()[0] == "model:      learn the world once, then exploit (-)"
 
 
+def test_standard_input_is_a_properties_file_or_a_controller(previous: Path) -> None:
+    done = run("check", str(SHUTTLE), "--props", "-", "--quiet",
+               input='Pmax=? [ F "delivery" ]\n')
+    assert done.returncode == 0 and "verdict:    YES" in done.stdout
+    done = run("verify", str(YES), "-", input=(previous / "c.json").read_text(encoding="utf-8"))
+    assert done.returncode == 0 and done.stdout.startswith("controller accepted")
+
+
 def test_cr_line_endings_are_read(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     model = tmp_path / "shuttle.prism"
     model.write_bytes(SHUTTLE.read_bytes().replace(b"\r\n", b"\n").replace(b"\n", b"\r"))
@@ -461,3 +469,44 @@ def test_non_utf8_file_names_and_an_ascii_terminal(tmp_path: Path) -> None:
     assert (missing.returncode, missing.stderr) == (
         2, b"almostsure: error: " + folder + b"/\\udce9t\\xe9.txt: cannot read file: No such "
            b"file or directory\n")
+
+
+# ---- numbers on the command line --------------------------------------------------------------
+
+BIG = "9" * 5000
+CONST_MODEL = ("pomdp\nobservables o endobservables\nconst int N;\nmodule m\n  o : bool init "
+               "false;\n  [a] true -> (o'=N>0);\nendmodule\n")
+
+
+@pytest.mark.parametrize("extra, message", [
+    (["--prop", f"Pmax=? [ F s={BIG} ]"], "<--prop>:1:14: integer literal '" + "9" * 37
+     + "...' is too large, expected at most 2147483647"),
+    (["--parity", BIG], "--parity:1:1: integer literal '" + "9" * 37 + "...' is too large, "
+     "expected at most 2147483647"),
+    (["--parity", "s=1 ? 2 : 1²"], "--parity:1:12: expected '!=', '&', '*', '+', '-', '->', "
+     "'/', '<', '<->', '<=', '<=>', '=', '=>', '>', '>=', '?', 'M', 'R', 'U', 'W', 'xor', '|' "
+     "or end of input, found '²'"),
+    (["--props", str(ROOT / "models" / "prism" / "unknown_grid.props"), "--property", "²"],
+     f"{ROOT / 'models' / 'prism' / 'unknown_grid.props'}: no property \"²\"; the file has 1 "
+     "property: 1 \"reach_avoid\": Pmax=? [ !\"trap\" U \"goal\" ]"),
+])
+def test_huge_and_unicode_numbers_in_options(extra: list[str], message: str,
+                                             capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["check", str(SHUTTLE), *extra, "--quiet"]) == 2
+    assert capsys.readouterr().err == f"almostsure: error: {message}\n"
+
+
+@pytest.mark.parametrize("value, message", [
+    (BIG, "value '" + "9" * 37 + "...' given for constant 'N' is too large, expected at most "
+     "4096 bits"),
+    ("1" + "0" * 2000, "value '1" + "0" * 36 + "...' given for constant 'N' is too large, "
+     "expected at most 4096 bits"),
+    ("²", "value '²' given for constant 'N' is not an int"),
+])
+def test_huge_and_unicode_constants(value: str, message: str, tmp_path: Path,
+                                    capsys: pytest.CaptureFixture[str]) -> None:
+    model = tmp_path / "c.prism"
+    model.write_text(CONST_MODEL, encoding="utf-8")
+    assert main(["check", str(model), "--prop", "Pmax=? [ F o ]", "--const", f"N={value}",
+                 "--quiet"]) == 2
+    assert capsys.readouterr().err == f"almostsure: error: {model}:3:1: {message}\n"
