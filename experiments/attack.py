@@ -115,23 +115,19 @@ def cases(seed: int) -> list[Case]:
 
 def output_cases(rng: random.Random) -> list[Case]:
     found = []
-    bad = {"the model": "{in}/model.txt", "the props file": "{in}/goal.props",
-           "the HOA file": "{in}/goal.hoa", "a folder": "{out}", "a missing folder":
-           "{out}/no/c.json", "a read-only folder": "{in}/ro/c.json", "a read-only file":
-           "{in}/ro.json", "a FIFO": "{in}/fifo", "a socket": "{in}/sock", "-": "-",
-           "a symlink to the model": "{in}/model-link.txt",
-           "a hard link to the model": "{in}/model-hard.txt"}
+    bad = {"a folder": "{out}", "a missing folder": "{out}/no/c.json",
+           "a read-only folder": "{in}/ro/c.json", "a read-only file": "{in}/ro.json",
+           "a FIFO": "{in}/fifo", "a socket": "{in}/sock", "-": "-"}
+    inputs = {"pps": (["check", "{in}/model.txt"], {
+                  "the model": "{in}/model.txt", "a symlink to the model": "{in}/model-link.txt",
+                  "a hard link to the model": "{in}/model-hard.txt"}),
+              "props": (["check", "{in}/shuttle.prism", "--props", "{in}/goal.props"], {
+                  "the model": "{in}/shuttle.prism", "the props file": "{in}/goal.props"}),
+              "hoa": (["check", "{in}/shuttle.prism", "--hoa", "{in}/goal.hoa"], {
+                  "the model": "{in}/shuttle.prism", "the HOA file": "{in}/goal.hoa"})}
     for option in OUTPUTS:
-        for what, path in bad.items():
-            for base in ("pps", "props", "hoa"):
-                model = ["check", "{in}/model.txt"] if base == "pps" else \
-                    ["check", "{in}/shuttle.prism", *(["--props", "{in}/goal.props"]
-                                                      if base == "props" else
-                                                      ["--hoa", "{in}/goal.hoa"])]
-                if base == "pps" and what in ("the props file", "the HOA file"):
-                    continue
-                if base != "pps" and what.endswith("the model") and option != "--controller":
-                    continue
+        for base, (model, own) in inputs.items():
+            for what, path in {**own, **bad}.items():
                 found.append(Case("outputs", f"{option} is {what} ({base})", Run(
                     [*model, option, path, "--quiet"], expect=frozenset({2}))))
         found.append(Case("outputs", f"{option} is a symlink to a new file", Run(

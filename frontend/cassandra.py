@@ -81,6 +81,8 @@ RESERVED = frozenset(("discount", "values", "states", "actions", "observations",
 PREAMBLE = ("discount", "values", "states", "actions", "observations")
 TOLERANCE = 1e-5
 MAX_COUNT = 1_000_000
+MAX_PAIRS = 2_000_000
+"""The most state-action pairs a file may declare (their T and O tables are allocated)."""
 
 _FLOAT = r"[0-9]+(?:\.[0-9]*(?:[eE][+-]?[0-9]+)?|[eE][+-]?[0-9]+)"
 _TOKEN = re.compile(rf"[ \t\r\n]+|#[^\n]*|({_FLOAT})|([0-9]+)|([A-Za-z][A-Za-z0-9_-]*)|"
@@ -309,8 +311,12 @@ class _Parser:
         self.lookup[kind] = lookup
 
     def allocate(self) -> None:
-        """Empty T and O tables, now that the sizes are known."""
+        """Empty T and O tables, now that the sizes are known (refused beyond MAX_PAIRS)."""
         states, actions = self.count("state"), self.count("action")
+        if states * actions > MAX_PAIRS:
+            raise self.error(f"{states} states and {actions} actions make {states * actions} "
+                             f"state-action pairs, expected at most {MAX_PAIRS}",
+                             self.seen["actions"])
         self.trans = [[{} for _ in range(states)] for _ in range(actions)]
         self.trans_at = [[-1] * states for _ in range(actions)]
         if "observation" in self.names:

@@ -33,7 +33,7 @@ from lark import Lark, Token, Transformer
 from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedInput, UnexpectedToken
 
 from frontend.errors import InputError, line_column
-from frontend.textfile import bounded_int, quote, read_text
+from frontend.textfile import bounded_int, check_nesting, quote, read_text
 from frontend.prism_ast import (INT_LIMIT, Assignment, Binary, Branch, Call, Command,
                                 Constant, Expr, Formula, Ite, Label, LabelRef, Literal, Module, Name,
                                 Observable, ObservableVariable, Pos, Program, RenamedModule,
@@ -252,6 +252,7 @@ _TOP_LEVEL = frozenset({"MODULE", "CONST", "FORMULA", "LABEL", "GLOBAL", "REWARD
 
 def parse_program(text: str, file: str = "<input>") -> Program:
     """Parse PRISM model ``text``; errors are :class:`InputError` located in ``file``."""
+    check_nesting(text, file)
     parser = _parser()
     try:
         items = parser.parse(text, on_error=None)

@@ -60,7 +60,7 @@ from lark import Lark, Token, Transformer, v_args
 from lark.exceptions import UnexpectedCharacters, UnexpectedToken, VisitError
 
 from frontend.errors import InputError, line_column
-from frontend.textfile import ascii_digits, bounded_int, quote, read_text
+from frontend.textfile import ascii_digits, bounded_int, check_nesting, quote, read_text
 from frontend.prism_ast import (INT_LIMIT, Binary, Call, Constant, Expr, Ite, LabelRef, Literal,
                                 Name, Pos, Unary)
 
@@ -430,6 +430,7 @@ def _check_unique(names: list[str], positions: list[Pos], what: str, file: str) 
 
 def _parse(text: str, file: str, start: str, parser: Lark = _PARSER) -> Any:
     """Parse ``text`` from grammar symbol ``start`` of ``parser`` and build the objects."""
+    check_nesting(text, file)
     try:
         tree = parser.parse(text, start=start)
         return _Builder(text, file).transform(tree)

@@ -12,7 +12,7 @@ import os
 import sys
 from collections.abc import Sequence
 
-from .errors import InputError
+from .errors import InputError, line_column
 
 STDIN = "-"
 CHUNK_BYTES = 2**20
@@ -66,6 +66,25 @@ def _decoded(decoder: codecs.IncrementalDecoder, chunk: bytes, chunks: list[byte
     column = len(data[line_start:failure.start].decode("utf-8", errors="replace")) + 1
     raise InputError(f"invalid UTF-8 byte 0x{data[failure.start]:02x}, expected a UTF-8 text "
                      f"file", file, line, column)
+
+
+MAX_NESTING = 10_000
+"""The deepest nesting of brackets the expression parsers accept (they take quadratic time
+in it: 10^5 levels cost over 20 s)."""
+
+
+def check_nesting(text: str, file: str) -> None:
+    """An :class:`InputError` at the first ``(`` or ``[`` nested deeper than MAX_NESTING."""
+    depth = 0
+    for offset, char in enumerate(text):
+        if char in "([":
+            depth += 1
+            if depth > MAX_NESTING:
+                line, column = line_column(text, offset)
+                raise InputError(f"brackets nested more than {MAX_NESTING} deep, expected a "
+                                 "flatter expression", file, line, column)
+        elif char in ")]" and depth:
+            depth -= 1
 
 
 def bounded_int(digits: str, limit: int) -> int:

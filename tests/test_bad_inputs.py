@@ -65,6 +65,9 @@ CASES: dict[str, Case] = {
         "R), found end of file"),
     "cassandra_huge_count.pomdp": Case(
         "{file}:3:9: expected a number of states from 1 to 1000000, found '999999999999'"),
+    "cassandra_huge_pairs.pomdp": Case(
+        "{file}:4:1: 999999 states and 999 actions make 998999001 state-action pairs, expected "
+        "at most 2000000"),
     "cassandra_index_out_of_range.pomdp": Case(
         "{file}:6:12: expected a state (a name from 'states:', an index from 0 to 1, or '*'), "
         "found '9' (out of range)"),
@@ -401,7 +404,11 @@ GENERATED_TEXT: dict[str, str] = {
     "prism_deep_negation.prism": _HEAD + "  [a] " + "!" * N + "true -> true;\nendmodule\n",
     "prism_long_and.prism": _HEAD + "  [a] " + " & ".join(["o"] * N) + " -> (x'=1);\nendmodule\n",
     "prism_long_name.prism": _HEAD + "  [a] " + "x" * 10**6 + " -> true;\nendmodule\n",
+    "prism_very_deep_parentheses.prism": _HEAD + "  [a] " + "(" * 10**5 + "true" + ")" * 10**5
+    + " -> true;\nendmodule\n",
     "props_deep_parentheses.props": "Pmax=? [ F " + "(" * N + '"nowhere"' + ")" * N + " ]\n",
+    "props_very_deep_parentheses.props": "Pmax=? [ F " + "(" * 10**5 + '"delivery"'
+    + ")" * 10**5 + " ]\n",
     "ltl_deep_next.ltl": "X " * N + '"delivery"',
     "ltl_long_or.ltl": " | ".join(['"delivery"'] * N) + ' | "nowhere"',
     "hoa_deep_label.hoa": _HOA + "Acceptance: 1 Inf(0)\n--BODY--\nState: 0\n[" + "(" * N + "t"
@@ -427,6 +434,10 @@ GENERATED: dict[str, Case] = {
     "prism_long_and.prism": Case(
         "{file}: the model's expressions are nested too deeply for the explicit builder"),
     "prism_long_name.prism": Case("{file}:5:7: undefined name '" + "x" * 196 + "..."),
+    "prism_very_deep_parentheses.prism": Case(
+        "{file}:5:10007: brackets nested more than 10000 deep, expected a flatter expression"),
+    "props_very_deep_parentheses.props": Case(
+        "{file}:1:10011: brackets nested more than 10000 deep, expected a flatter expression"),
     "props_deep_parentheses.props": Case(
         '{file}:1:5012: unknown label "nowhere" (labels: "init", "delivery", "bump", '
         '"deadlock")'),
