@@ -133,7 +133,7 @@ def _check(args: argparse.Namespace) -> int:
     outputs = command_files(args)
     display = ProgressDisplay(enabled=not args.quiet and not args.json)
     try:
-        with counting_nodes() as nodes, \
+        with counting_nodes(args.max_memory) as nodes, \
                 Limits(args.timeout, args.max_memory, args.max_nodes, nodes.live_nodes), display:
             display.update("parse", {})
             loaded = _load(args)

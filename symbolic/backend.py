@@ -5,6 +5,9 @@ CUDD wheel is missing; ``backend_name`` says which.  The shims hide the differen
 two: ``and_exists``/``or_forall`` are module functions of ``dd.cudd`` and missing from
 ``dd.autoref`` (BDD.md 4.3); ``stats`` reads CUDD's statistics without its warning about the
 unit of ``mem`` (BDD.md 4.6); ``cubes`` walks a BDD's paths with complemented edges resolved.
+``counting_nodes(max_memory_mb)`` also gives every CUDD manager made in it that memory limit
+of its own, and turns CUDD's failure to allocate under it into ``LimitReached``: the
+``--max-memory`` watchdog cannot stop a single long CUDD operation.
 """
 
 from __future__ import annotations
@@ -15,6 +18,8 @@ from collections.abc import Collection, Iterator, Sequence
 from typing import Any
 
 import dd.autoref as _autoref
+
+from frontend.limits import LimitReached
 
 try:
     import dd.cudd as _cudd
@@ -34,8 +39,9 @@ Bdd = Any
 class NodeCount:
     """The managers made while this count is open (see :func:`counting_nodes`)."""
 
-    def __init__(self) -> None:
+    def __init__(self, max_memory_mb: int | None = None) -> None:
         self.managers: list[Manager] = []
+        self.max_memory_mb = max_memory_mb
 
     def live_nodes(self) -> int:
         """Live nodes of all these managers now (called between BDD operations only: dd
@@ -47,13 +53,19 @@ _OPEN_COUNTS: list[NodeCount] = []
 
 
 @contextmanager
-def counting_nodes() -> Iterator[NodeCount]:
+def counting_nodes(max_memory_mb: int | None = None) -> Iterator[NodeCount]:
     """Every manager :func:`new_bdd` makes inside the block joins the yielded count (for the
-    ``--max-nodes`` watchdog); the count lets go of them when the block ends."""
-    count = NodeCount()
+    ``--max-nodes`` watchdog), with CUDD's memory limit set to ``max_memory_mb``; the count
+    lets go of them when the block ends."""
+    count = NodeCount(max_memory_mb)
     _OPEN_COUNTS.append(count)
     try:
         yield count
+    except ValueError as err:               # dd's answer to a NULL node: CUDD's limit
+        if max_memory_mb is None or "NULL" not in str(err):
+            raise
+        raise LimitReached(f"memory limit of {max_memory_mb} MB reached (CUDD could not "
+                           "allocate)") from None
     finally:
         _OPEN_COUNTS.remove(count)
         count.managers.clear()
@@ -77,6 +89,8 @@ def new_bdd(kind: str | None = None, reordering: bool = True) -> Manager:
             raise ValueError(f"unknown BDD backend {kind!r}; expected 'cudd' or 'autoref'")
     for count in _OPEN_COUNTS:
         count.managers.append(bdd)
+        if count.max_memory_mb is not None and backend_name(bdd) == "cudd":
+            bdd.configure(max_memory=count.max_memory_mb * 2**20)
     return bdd
 
 

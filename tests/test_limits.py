@@ -85,3 +85,24 @@ def test_node_limit_is_refused_for_the_explicit_engine(lamps_grid: Path,
     assert main(["check", str(lamps_grid), "--props", str(PROPS), "--max-nodes", "10"]) == 2
     assert capsys.readouterr().err.strip() == (
         f"almostsure: error: {lamps_grid}: --max-nodes apply to --engine symbolic only")
+
+
+def test_cudd_has_the_memory_limit_too() -> None:
+    """One long CUDD operation runs without the watchdog's signal: CUDD's own limit stops it,
+    and its failure to allocate becomes a limit stop."""
+    import random
+
+    from frontend.limits import LimitReached
+    from symbolic.backend import counting_nodes, new_bdd
+
+    rng = random.Random(1)
+    with pytest.raises(LimitReached) as stop, counting_nodes(20):
+        bdd = new_bdd(reordering=False)
+        bdd.declare(*[f"x{i}" for i in range(60)], *[f"y{i}" for i in range(60)])
+        conjunction = bdd.true
+        for k in range(400):
+            clause = bdd.false
+            for _ in range(8):
+                clause |= bdd.var(f"x{rng.randrange(60)}") & bdd.var(f"y{rng.randrange(60)}")
+            conjunction &= clause | bdd.var(f"x{k % 60}")
+    assert str(stop.value) == "memory limit of 20 MB reached (CUDD could not allocate)"
