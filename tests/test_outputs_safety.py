@@ -292,6 +292,7 @@ def test_concurrent_runs_end_with_one_complete_set(tmp_path: Path) -> None:
     out = tmp_path / "out"
     out.mkdir()
     names = {str(YES): "learn the world once, then exploit", str(other): "other"}
+    inputs = {name: hashlib.sha256(Path(name).read_bytes()).hexdigest() for name in names}
     for _ in range(2):
         runs = [subprocess.Popen([sys.executable, "-m", "frontend.cli", "check", model,
                                   "--quiet", "--controller", str(out / "c.json"), "--dot",
@@ -303,6 +304,8 @@ def test_concurrent_runs_end_with_one_complete_set(tmp_path: Path) -> None:
         assert model in names.values()
         assert (out / "c.dot").read_text(encoding="utf-8").startswith(
             f'digraph "controller: {model}" {{')
+    assert {name: hashlib.sha256(Path(name).read_bytes()).hexdigest() for name in names} == \
+        inputs
 
 
 # ---- exit statuses ----------------------------------------------------------------------------
