@@ -72,7 +72,7 @@ import re
 from pathlib import PurePath
 
 from frontend.errors import InputError, line_column
-from frontend.textfile import ascii_digits, quote, read_text
+from frontend.textfile import ascii_digits, bounded_int, quote, read_text
 from frontend.ir import ExplicitModel
 
 RESERVED = frozenset(("discount", "values", "states", "actions", "observations", "T", "O", "R",
@@ -287,7 +287,7 @@ class _Parser:
         plural = _PLURAL[kind]
         if self.at("int"):
             text = self.texts[self.pos]
-            number = int(text) if len(text.lstrip("0")) <= 7 else MAX_COUNT + 1
+            number = bounded_int(text, MAX_COUNT)
             if not 1 <= number <= MAX_COUNT:
                 raise self.fail(f"a number of {plural} from 1 to {MAX_COUNT}")
             self.pos += 1
@@ -390,7 +390,7 @@ class _Parser:
             self.pos += 1
             return range(number)
         if token == "int":
-            index = int(text) if len(text.lstrip("0")) <= 9 else number
+            index = bounded_int(text, number)
             if index < number:
                 self.pos += 1
                 return (index,)

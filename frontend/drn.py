@@ -110,7 +110,7 @@ def _number(text: str, n: int, file: str) -> int:
     if len(text.lstrip("0")) > _MAX_DIGITS:
         raise InputError(f"number of {len(text)} digits, expected at most {_MAX_DIGITS} digits",
                          file, n, 1)
-    return int(text)
+    return int(text.lstrip("0") or "0")
 
 
 def _probability(text: str, n: int, file: str) -> float:

@@ -276,7 +276,7 @@ class _Parser:
             raise self.error(f"priority {quote(token)} is too large, expected at most "
                              f"{_MAX_PRIORITY_DIGITS} digits", index)
         self.pos += 1
-        return int(token)
+        return int(token.lstrip("0") or "0")
 
     def read_observation(self, state: str) -> int:
         """The observation of ``state``: a name declared in OBSERVATIONS."""

@@ -456,8 +456,9 @@ class Semantics:
         """The command-line value of constant ``name``, checked against its type."""
         text = self.given[name]
         if typ == "int" and _INT_VALUE.fullmatch(text):
+            sign, digits = ("-" if text[0] == "-" else ""), text.lstrip("+-").lstrip("0")
             try:
-                return literal(int(text), "int")
+                return literal(int(sign + (digits or "0")), "int")
             except (OverflowError, ValueError):         # beyond MAX_INT_BITS, or 4300 digits
                 raise self.error(f"value {quote(text)} given for constant '{name}' is too "
                                  f"large, expected at most {MAX_INT_BITS} bits", pos) from None

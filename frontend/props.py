@@ -395,8 +395,9 @@ def select_property(props: Sequence[Property], name_or_index: str, file: str) ->
     of a property ``"name": ...`` (quotes optional).  The error lists what exists."""
     choice = name_or_index.strip()
     if ascii_digits(choice):
-        if 1 <= bounded_int(choice, len(props)) <= len(props):
-            return props[int(choice) - 1]
+        index = bounded_int(choice, len(props))
+        if 1 <= index <= len(props):
+            return props[index - 1]
         wanted = f"property {choice}"
     else:
         name = choice[1:-1] if len(choice) >= 2 and choice[0] == choice[-1] == '"' else choice

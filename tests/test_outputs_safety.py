@@ -513,3 +513,18 @@ def test_huge_and_unicode_constants(value: str, message: str, tmp_path: Path,
     assert main(["check", str(model), "--prop", "Pmax=? [ F o ]", "--const", f"N={value}",
                  "--quiet"]) == 2
     assert capsys.readouterr().err == f"almostsure: error: {model}:3:1: {message}\n"
+
+
+def test_leading_zeros_are_not_digits_too_many(tmp_path: Path,
+                                               capsys: pytest.CaptureFixture[str]) -> None:
+    """5000 zeros and a one is 1 (Python's digit limit counts the zeros)."""
+    one = "0" * 5000 + "1"
+    props = str(ROOT / "models" / "prism" / "unknown_grid.props")
+    assert main(["check", str(SHUTTLE), "--props", props, "--property", one]) == \
+        main(["check", str(SHUTTLE), "--props", props, "--property", "1"]) == 2
+    first, again = capsys.readouterr().err.splitlines()
+    assert first == again
+    model = tmp_path / "c.prism"
+    model.write_text(CONST_MODEL, encoding="utf-8")
+    assert main(["check", str(model), "--prop", "Pmax=? [ F o ]", "--const", f"N={one}",
+                 "--quiet"]) == 0
