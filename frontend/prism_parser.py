@@ -35,9 +35,9 @@ from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedInput
 from frontend.errors import InputError, line_column
 from frontend.textfile import bounded_int, check_nesting, quote, read_text
 from frontend.prism_ast import (INT_LIMIT, Assignment, Binary, Branch, Call, Command,
-                                Constant, Expr, Formula, Ite, Label, LabelRef, Literal, Module, Name,
-                                Observable, ObservableVariable, Pos, Program, RenamedModule,
-                                RewardItem, Rewards, Unary, Variable)
+                                Constant, Expr, Formula, Ite, Label, LabelRef, Literal, Module,
+                                Name, Observable, ObservableVariable, Pos, Program,
+                                RenamedModule, RewardItem, Rewards, Unary, Variable)
 
 # The grammar: LALR(1) with the basic lexer.  Every terminal is named, so that every token reaches
 # the builder (which picks what it needs by position) and syntax errors can print each expected

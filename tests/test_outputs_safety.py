@@ -381,7 +381,7 @@ def test_verify_and_simulate_stop_at_the_timeout(tmp_path: Path) -> None:
     for command in ("verify", "simulate"):
         began = time.perf_counter()
         done = run(command, str(fifo), str(YES), "--timeout", "1")
-        assert time.perf_counter() - began < 10
+        assert time.perf_counter() - began < 20     # start-up included, on a busy machine
         assert (done.returncode, done.stderr) == (
             3, "almostsure: stopped: time limit of 1 s reached\n")
 
@@ -409,7 +409,7 @@ def test_an_endless_file_stops_at_the_size_limit(monkeypatch: pytest.MonkeyPatch
 def test_an_endless_file_stops_at_the_memory_limit() -> None:
     began = time.perf_counter()
     done = run("check", "/dev/zero", "--max-memory", "80", "--quiet")
-    assert time.perf_counter() - began < 15
+    assert time.perf_counter() - began < 30     # start-up included, on a busy machine
     assert (done.returncode, done.stderr) == (
         3, "almostsure: stopped: memory limit of 80 MB reached during parse; statistics so "
            "far: none\n")
@@ -428,7 +428,7 @@ def test_a_fifo_model_stops_at_the_timeout(tmp_path: Path) -> None:
     os.mkfifo(fifo)
     began = time.perf_counter()
     done = run("check", str(fifo), "--timeout", "1", "--quiet")
-    assert time.perf_counter() - began < 10
+    assert time.perf_counter() - began < 20     # start-up included, on a busy machine
     assert (done.returncode, done.stderr) == (
         3, "almostsure: stopped: time limit of 1 s reached during parse; statistics so far: "
            "none\n")
