@@ -184,8 +184,9 @@ def _check_count(header: dict[str, tuple[str, int]], key: str, found: int, what:
     value, line = header[key]
     if not ascii_digits(value):
         raise InputError(f"expected a number after {key}, found {value[:40]!r}", file, line, 1)
-    if _number(value, line, file) != found:
-        raise InputError(f"{key} announces {int(value)} {what}, but the model has {found}",
+    announced = _number(value, line, file)
+    if announced != found:
+        raise InputError(f"{key} announces {announced} {what}, but the model has {found}",
                          file, line, 1)
 
 

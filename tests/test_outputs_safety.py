@@ -528,3 +528,8 @@ def test_leading_zeros_are_not_digits_too_many(tmp_path: Path,
     model.write_text(CONST_MODEL, encoding="utf-8")
     assert main(["check", str(model), "--prop", "Pmax=? [ F o ]", "--const", f"N={one}",
                  "--quiet"]) == 0
+    drn = tmp_path / "z.drn"
+    drn.write_text(f"@type: POMDP\n@nr_states\n{'0' * 5000}2\n@model\nstate 0 {{0}} init\n"
+                   "\taction a\n\t\t0 : 0.5\n\t\t1 : 0.5\nstate 1 {1} goal\n\taction a\n"
+                   "\t\t1 : 1\n", encoding="utf-8")
+    assert main(["check", str(drn), "--prop", 'Pmax=? [ F "goal" ]', "--quiet"]) == 0
