@@ -2,7 +2,8 @@
 with a message.
 
 The time limit is a SIGALRM timer.  The memory and node limits are a watchdog thread that
-polls the resident set size and the live BDD nodes every 20 ms and signals the main thread
+polls the resident set size and the live BDD nodes every 5 ms (reading /dev/zero grows the
+process by about 15 MB in 20 ms) and signals the main thread
 (SIGUSR1, SIGUSR2) when one exceeds its limit; raising there, rather than letting an allocation fail under RLIMIT_AS, leaves enough
 memory to unwind and report.  Either way :class:`LimitReached` is raised in the main thread.
 ``--max-states`` is checked by the explicit builders themselves (:func:`check_states`).
@@ -24,7 +25,7 @@ from typing import Any
 
 from .textfile import quote
 
-POLL_SECONDS = 0.02
+POLL_SECONDS = 0.005
 MAX_SECONDS = 10**9
 """The largest ``--timeout`` (about 31 years; larger values overflow the system's timer)."""
 MAX_DIGITS = 18
