@@ -2,9 +2,10 @@
 
 * Before any analysis, :func:`command_files` checks every output path: its folder exists and
   may be written, the path is not a directory, a device, a FIFO or a socket, not read-only, not
-  the same file as an input (model, ``--props``, ``--hoa``, controller) or as another output,
-  and not ``-``.  A symlink is followed: the file it points to is written, the link stays.  It
-  also refuses standard input (``-``) named for more than one input.
+  the same file as an input (model, ``--props``, ``--hoa``, controller), as another output or
+  as the file standard input, output or error is redirected to, and not ``-``.  A symlink is
+  followed: the file it points to is written, the link stays.  It also refuses standard
+  input (``-``) named for more than one input.
 * :meth:`OutputSet.commit` writes the outputs the run produced to temporaries in their target
   folders (with the umask's permissions), then, holding an exclusive lock (``flock``) on every
   target folder and with the termination signals blocked, renames them into place and removes
@@ -57,6 +58,7 @@ class OutputSet:
         self.paths = dict(outputs)
         self.targets: dict[str, str] = {}
         taken = {_identity(path): what for what, path in inputs.items() if path != STDIN}
+        taken.update(_standard_streams())
         for option, path in outputs.items():
             target = _checked_target(option, path)
             identity = _identity(target)
@@ -160,6 +162,20 @@ def _identity(path: str) -> tuple[int, int] | str:
     too), else the resolved path."""
     status = _status(path)
     return (status.st_dev, status.st_ino) if status is not None else os.path.realpath(path)
+
+
+def _standard_streams() -> dict[tuple[int, int], str]:
+    """The files the standard streams are redirected to (``--dot /dev/stdout`` or ``check -
+    --dot m.txt < m.txt`` would replace that file)."""
+    found = {}
+    for fd, what in ((2, "the standard error"), (1, "the standard output"),
+                     (0, "the standard input")):
+        try:
+            status = os.fstat(fd)
+        except OSError:
+            continue
+        found[(status.st_dev, status.st_ino)] = what
+    return found
 
 
 def _umask() -> int:

@@ -533,3 +533,26 @@ def test_leading_zeros_are_not_digits_too_many(tmp_path: Path,
                    "\taction a\n\t\t0 : 0.5\n\t\t1 : 0.5\nstate 1 {1} goal\n\taction a\n"
                    "\t\t1 : 1\n", encoding="utf-8")
     assert main(["check", str(drn), "--prop", 'Pmax=? [ F "goal" ]', "--quiet"]) == 0
+
+
+def test_the_files_of_the_standard_streams_are_refused(tmp_path: Path) -> None:
+    """``--controller /dev/stdout`` with standard output redirected to a file, and an output
+    that is the file standard input comes from, would replace those files."""
+    report = tmp_path / "report.txt"
+    with open(report, "w", encoding="utf-8") as out:
+        done = subprocess.run([sys.executable, "-m", "frontend.cli", "check", str(YES),
+                               "--controller", "/dev/stdout"], stdout=out,
+                              stderr=subprocess.PIPE, text=True, cwd=ROOT, timeout=60)
+    assert (done.returncode, done.stderr, report.read_text(encoding="utf-8")) == (
+        2, "almostsure: error: --controller: '/dev/stdout' is the standard output, expected a "
+           "different file\n", "")
+    model = tmp_path / "m.txt"
+    model.write_bytes(YES.read_bytes())
+    with open(model, "rb") as source:
+        done = subprocess.run([sys.executable, "-m", "frontend.cli", "check", "-", "--dot",
+                               str(model)], stdin=source, capture_output=True, text=True,
+                              cwd=ROOT, timeout=60)
+    assert (done.returncode, done.stderr) == (
+        2, f"almostsure: error: --dot: '{model}' is the standard input, expected a different "
+           "file\n")
+    assert model.read_bytes() == YES.read_bytes()
