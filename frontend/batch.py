@@ -24,11 +24,19 @@ from typing import Any
 
 from .errors import InputError
 from .loading import printed_warnings
+from .outputs import OUTPUT_OPTIONS as _OUTPUTS
 from .props import read_properties
 
 # Exit statuses from the best to the worst answer.
 _SEVERITY = (0, 1, 3, 2)
-_OUTPUTS = ("controller", "dot", "shield")
+
+
+def _is_file(text: str) -> bool:
+    """Does ``text`` name a regular file (a property text, however long, is not one)?"""
+    try:
+        return Path(text).is_file()
+    except (OSError, ValueError):           # too long for a file name, or a NUL byte
+        return False
 
 
 def properties_to_check(args: argparse.Namespace) -> list[argparse.Namespace] | None:
@@ -36,7 +44,7 @@ def properties_to_check(args: argparse.Namespace) -> list[argparse.Namespace] | 
     single-property run applies.  A properties file given after the model, or as the one
     ``--prop`` (Storm's ``--prop FILE``), becomes ``--props``."""
     positional = getattr(args, "props_file", None)
-    if args.prop is not None and len(args.prop) == 1 and Path(args.prop[0]).is_file():
+    if args.prop is not None and len(args.prop) == 1 and _is_file(args.prop[0]):
         positional, args.prop = positional or args.prop[0], None
     if positional is not None:
         if args.props is not None and args.props != positional:

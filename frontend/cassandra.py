@@ -72,7 +72,7 @@ import re
 from pathlib import PurePath
 
 from frontend.errors import InputError, line_column
-from frontend.textfile import quote, read_text
+from frontend.textfile import ascii_digits, bounded_int, quote, read_text
 from frontend.ir import ExplicitModel
 
 RESERVED = frozenset(("discount", "values", "states", "actions", "observations", "T", "O", "R",
@@ -81,6 +81,8 @@ RESERVED = frozenset(("discount", "values", "states", "actions", "observations",
 PREAMBLE = ("discount", "values", "states", "actions", "observations")
 TOLERANCE = 1e-5
 MAX_COUNT = 1_000_000
+MAX_PAIRS = 2_000_000
+"""The most state-action pairs a file may declare (their T and O tables are allocated)."""
 
 _FLOAT = r"[0-9]+(?:\.[0-9]*(?:[eE][+-]?[0-9]+)?|[eE][+-]?[0-9]+)"
 _TOKEN = re.compile(rf"[ \t\r\n]+|#[^\n]*|({_FLOAT})|([0-9]+)|([A-Za-z][A-Za-z0-9_-]*)|"
@@ -198,7 +200,8 @@ class _Parser:
             return "end of file"
         shown = quote(self.texts[index])
         if kind == "bad":
-            if self.texts[index] == "." and self.text[self.offsets[index] + 1:][:1].isdigit():
+            if self.texts[index] == "." and ascii_digits(
+                    self.text[self.offsets[index] + 1:][:1]):
                 return f"{shown} (a number needs a digit before the point, as in 0.5)"
             return f"{shown} (not allowed outside a comment)"
         return shown
@@ -284,7 +287,7 @@ class _Parser:
         plural = _PLURAL[kind]
         if self.at("int"):
             text = self.texts[self.pos]
-            number = int(text) if len(text.lstrip("0")) <= 7 else MAX_COUNT + 1
+            number = bounded_int(text, MAX_COUNT)
             if not 1 <= number <= MAX_COUNT:
                 raise self.fail(f"a number of {plural} from 1 to {MAX_COUNT}")
             self.pos += 1
@@ -308,8 +311,12 @@ class _Parser:
         self.lookup[kind] = lookup
 
     def allocate(self) -> None:
-        """Empty T and O tables, now that the sizes are known."""
+        """Empty T and O tables, now that the sizes are known (refused beyond MAX_PAIRS)."""
         states, actions = self.count("state"), self.count("action")
+        if states * actions > MAX_PAIRS:
+            raise self.error(f"{states} states and {actions} actions make {states * actions} "
+                             f"state-action pairs, expected at most {MAX_PAIRS}",
+                             self.seen["actions"])
         self.trans = [[{} for _ in range(states)] for _ in range(actions)]
         self.trans_at = [[-1] * states for _ in range(actions)]
         if "observation" in self.names:
@@ -383,7 +390,7 @@ class _Parser:
             self.pos += 1
             return range(number)
         if token == "int":
-            index = int(text) if len(text.lstrip("0")) <= 9 else number
+            index = bounded_int(text, number)
             if index < number:
                 self.pos += 1
                 return (index,)
