@@ -20,13 +20,26 @@ MAX_INPUT_BYTES = 64 * 2**20
 """The largest input file (64 MB; the largest model of the suites is under 5 MB)."""
 
 
+_STDIN_TEXT: list[str] = []
+"""Standard input, once read: a later read of ``-`` in the same process (the properties file
+of a run that checks each property) gets the same text."""
+
+
 def read_text(path: str | os.PathLike) -> str:
-    """The text of ``path`` (``-``: standard input) as UTF-8 (an optional byte-order mark is
-    skipped), with every line ending made LF.
+    """The text of ``path`` (``-``: standard input, read once per process) as UTF-8 (an
+    optional byte-order mark is skipped), with every line ending made LF.
 
     A file that cannot be read, is too large, or holds an undecodable byte (located at its
     line and column, in characters) is an :class:`InputError`.
     """
+    if str(path) == STDIN:
+        if not _STDIN_TEXT:
+            _STDIN_TEXT.append(_read(path))
+        return _STDIN_TEXT[0]
+    return _read(path)
+
+
+def _read(path: str | os.PathLike) -> str:
     file = str(path)
     decoder = codecs.getincrementaldecoder("utf-8-sig")()
     chunks: list[bytes] = []
