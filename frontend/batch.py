@@ -28,7 +28,7 @@ from .outputs import OUTPUT_OPTIONS as _OUTPUTS
 from .props import read_properties
 
 # Exit statuses from the best to the worst answer.
-_SEVERITY = (0, 1, 3, 2)
+_SEVERITY = (0, 5, 1, 3, 2)
 
 
 def _is_file(text: str) -> bool:

@@ -7,7 +7,7 @@
 
 Exit status (``exits.py``): 0 winning (or controller accepted), 1 not winning (or rejected),
 2 bad input or usage, 3 stopped by a limit, 4 internal error (such as a controller the checker
-rejects), 130 / 143 interrupted by Ctrl-C / SIGTERM.
+rejects), 5 a controller found but its check stopped by a limit, 130 / 143 interrupted by Ctrl-C / SIGTERM.
 """
 
 from __future__ import annotations
@@ -22,6 +22,7 @@ from collections.abc import Sequence
 from typing import Any
 
 from explicit.check import check_controller
+from explicit.controller_shrink import shrink
 from explicit.explain import shield, why_not
 from explicit.simulate import simulate, witnessed
 from explicit.methods import METHODS, NotApplicable
@@ -38,10 +39,12 @@ from symbolic.support_controller import LazyController
 
 from .batch import check_each, properties_to_check
 from .controller_dot import controller_to_dot
-from .controller_json import controller_text, read_controller, read_json_object
+from .controller_json import (controller_from_json, controller_text, read_controller,
+                              read_json_object)
 from .errors import InputError
-from .exits import (EXIT_ERROR, EXIT_INTERNAL, EXIT_LIMIT, EXIT_NOT_WINNING, EXIT_WINNING,
-                    run_command)
+from .controller_text import show_controller
+from .exits import (EXIT_ERROR, EXIT_INTERNAL, EXIT_LIMIT, EXIT_NOT_WINNING, EXIT_UNCHECKED,
+                    EXIT_WINNING, run_command)
 from .limits import LimitReached, Limits, add_limit_arguments, peak_resident_mb, positive_integer
 from .outputs import OutputSet, command_files
 from .loading import PRISM_SUFFIXES, Loaded, add_model_arguments, load_model
@@ -106,6 +109,10 @@ def _parser() -> argparse.ArgumentParser:
     check.add_argument("--no-check", action="store_true",
                        help="do not run the independent checker on the controller "
                             "(for benchmarking)")
+    check.add_argument("--raw-controller", action="store_true",
+                       help="output the extracted controller as it is (uniform over every "
+                            "allowed action) instead of the deterministic or weighted, "
+                            "minimised one")
     check.add_argument("--quiet", action="store_true", help="no progress display on stderr")
     add_limit_arguments(check)
     verify = sub.add_parser("verify", help="check a controller against a model",
@@ -127,6 +134,10 @@ def _parser() -> argparse.ArgumentParser:
                      help="number of runs; with more than one, print the fraction of runs "
                           "that show the objective's finite-horizon witness")
     add_limit_arguments(sim)
+    show_c = sub.add_parser("show-controller", help="print a controller file compactly",
+                            description="Print a controller file as text: per node its "
+                                        "action(s) and where each observation leads.")
+    show_c.add_argument("controller_file", metavar="CONTROLLER.json")
     tr = sub.add_parser("translate", help="translate LTL to a deterministic parity automaton",
                         description="Print the min-even deterministic parity automaton of an "
                                     "LTL formula in HOA format (like Spot's ltl2tgba -D -P -H).")
@@ -142,7 +153,7 @@ def _parser() -> argparse.ArgumentParser:
 def main(argv: Sequence[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     command = {"check": _check, "verify": _verify, "simulate": _simulate,
-               "translate": _translate}[args.command]
+               "show-controller": _show_controller, "translate": _translate}[args.command]
     return run_command(command, args, (InputError, NotApplicable))
 
 
@@ -161,7 +172,15 @@ def _check(args: argparse.Namespace) -> int:
             loaded = _load(args)
             parse_time = time.perf_counter() - start
             solution = _solve(loaded, args, display)
-            checked, check_message, check_time = _check_witness(loaded, solution, args, display)
+            t_check = time.perf_counter()
+            try:
+                checked, check_message, check_time = _check_witness(loaded, solution, args,
+                                                                    display)
+            except LimitReached as err:     # the verdict stands; the controller is unchecked
+                args.check_stopped = str(err)
+                args.output_controller = None
+                checked, check_time = None, time.perf_counter() - t_check
+                check_message = f"not checked: {err} during the check"
     except LimitReached as err:
         outputs.commit({})                  # no earlier run's file passes for this run's
         print(f"almostsure: stopped: {err} during {display.phase}; statistics so far: "
@@ -176,6 +195,8 @@ def _check(args: argparse.Namespace) -> int:
         print(json.dumps(result_object(loaded, args, solution, checked, times), indent=1))
     else:
         print(_report(loaded, args.file, solution, check_message, times, args))
+    if getattr(args, "check_stopped", None) is not None:
+        return EXIT_UNCHECKED
     return EXIT_WINNING if solution.verdict else EXIT_NOT_WINNING
 
 
@@ -262,7 +283,12 @@ def _check_witness(loaded: Loaded | SymbolicLoaded, solution: Solution,
         if solution.controller is None or solution.stats["states"] > CHECK_LISTED_STATES:
             return True, messages[0], time.perf_counter() - t0
     g = loaded.pomdp if isinstance(loaded, Loaded) else load_model(args).pomdp
-    result = check_controller(g, solution.controller)
+    if args.raw_controller:
+        result = check_controller(g, solution.controller)
+    else:
+        display.update("check", dict(solution.stats, shrinking=solution.controller.num_nodes))
+        shrunk = shrink(g, solution.controller, check_controller)
+        args.output_controller, args.shrunk, result = shrunk.controller, shrunk, shrunk.check
     if not result.ok:
         print("almostsure: internal error: the independent checker rejected the "
               "controller:\n" + result.explain(), file=sys.stderr)
@@ -278,11 +304,12 @@ def _write_outputs(args: argparse.Namespace, loaded: Loaded, solution: Solution,
                    outputs: OutputSet) -> None:
     """Put the outputs this run produced in place together (the others are removed)."""
     name, texts = loaded.name, {}
-    if solution.controller is not None:
+    controller = _output_controller(args, solution)
+    if controller is not None:
         if args.controller:
-            texts["--controller"] = controller_text(solution.controller, name)
+            texts["--controller"] = controller_text(controller, name)
         if args.dot:
-            texts["--dot"] = controller_to_dot(solution.controller, name)
+            texts["--dot"] = controller_to_dot(controller, name)
     certificate = getattr(solution, "certificate", None)
     if args.certificate and certificate is not None:
         data = to_plain(solution.model, certificate, name)
@@ -291,6 +318,29 @@ def _write_outputs(args: argparse.Namespace, loaded: Loaded, solution: Solution,
         text = json.dumps(shield(loaded.pomdp, solution.product, solution.region), indent=1)
         texts["--shield"] = text + "\n"
     outputs.commit(texts)
+
+
+def _output_controller(args: argparse.Namespace, solution: Solution) -> Any:
+    """The controller the run outputs: the shrunk one (``explicit/controller_shrink.py``)
+    when it was made, else the extracted one."""
+    made = getattr(args, "output_controller", None)
+    return made if made is not None else solution.controller
+
+
+def controller_fields(args: argparse.Namespace, solution: Solution) -> dict[str, Any]:
+    """The ``--json`` keys of the output controller (README: ``controller_kind``...)."""
+    controller = _output_controller(args, solution)
+    shrunk = getattr(args, "shrunk", None) if getattr(args, "output_controller", None) else None
+    if controller is None:
+        kind = None
+    elif shrunk is not None:
+        kind = shrunk.kind
+    else:
+        kind = "uniform"
+    return {"controller_kind": kind,
+            "controller_output_nodes": None if controller is None else controller.num_nodes,
+            "controller_sizes": None if shrunk is None else shrunk.sizes,
+            "check_stopped": getattr(args, "check_stopped", None)}
 
 
 def _one_line(stats: dict[str, int]) -> str:
@@ -320,6 +370,7 @@ def result_object(loaded: Loaded, args: argparse.Namespace, solution: Solution,
         "product_observations": stats.get("product_observations"),
         "controller_nodes": stats.get("controller_nodes"),
         "controller_checked": checked,
+        **controller_fields(args, solution),
         "time_s": round(times["total"], 6),
         "times_s": {phase: round(t, 6) for phase, t in times.items()},
         "peak_rss_mb": round(peak_resident_mb(), 1),
@@ -357,18 +408,41 @@ def _report(loaded: Loaded, file: str, solution: Solution, check_message: str,
                      f"nodes, {stats['bdd_final_nodes']} at the end")
     if solution.controller is not None:
         written = [f"written to {path}" for path in (args.controller, args.dot) if path]
-        lines.append(f"controller: {solution.controller.num_nodes} nodes"
+        lines.append(f"controller: {_controller_summary(args, solution)}"
                      f"{', ' + ', '.join(written) if written else ''}; {check_message}")
     elif getattr(solution, "certificate", None) is not None:
         lines.append(f"controller: belief-support memory (more than {symbolic_solver.LISTED_LIMIT} supports "
                      f"reachable, not listed); {check_message}")
     if getattr(solution, "certificate", None) is not None and args.certificate:
         lines.append(f"certificate: written to {args.certificate}")
-    elif getattr(solution, "product", None) is not None:
+    elif not solution.verdict and getattr(solution, "product", None) is not None:
         lines += [f"why not:    {line}" for line in
                   why_not(loaded.pomdp, solution.product, solution.region)]
     lines.append("time:       " + ", ".join(f"{phase} {t:.3f}s" for phase, t in times.items()))
     return "\n".join(lines)
+
+
+def _controller_summary(args: argparse.Namespace, solution: Solution) -> str:
+    """'6 nodes, deterministic (16 extracted, 8 deterministic, 6 minimised)', or
+    '16 nodes' for the extracted controller."""
+    fields = controller_fields(args, solution)
+    text = f"{fields['controller_output_nodes']} nodes"
+    sizes = fields["controller_sizes"]
+    if sizes is None:
+        return text if fields["check_stopped"] is None else text + ", extracted, unchecked"
+    det = (f"{sizes['deterministic']} deterministic" if fields["controller_kind"] ==
+           "deterministic" else f"deterministic one of {sizes['deterministic']} rejected")
+    return (f"{text}, {fields['controller_kind']} ({sizes['uniform']} extracted, {det}, "
+            f"{sizes['minimised']} minimised)")
+
+
+def _show_controller(args: argparse.Namespace) -> int:
+    """Print a controller file as text (``frontend/controller_text.py``)."""
+    data = read_json_object(args.controller_file)
+    controller = controller_from_json(data, args.controller_file)
+    model = data.get("model", "")
+    print(show_controller(controller, str(model)), end="")
+    return EXIT_WINNING
 
 
 def _verify(args: argparse.Namespace) -> int:

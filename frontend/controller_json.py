@@ -10,6 +10,13 @@ Schema (``"format": "almostsure-controller/1"``)::
      "updates": [{"node": 0, "action": "a", "observation": "o1", "next": [1, 2]}, ...]}
 
 Node ids are 0, 1, ... in order; ``next`` is upd(node, action, observation), chosen uniformly.
+
+Version 2 (``"format": "almostsure-controller/2"``) adds one optional key to a node,
+``"weights": {"a": 0.9, "b": 0.1}``: a positive number for every action of the node, which
+then plays a with probability weights[a] / sum(weights) instead of uniformly (the checker
+ignores weights: only which actions are possible matters for an almost-sure verdict).  A
+controller without weights is written in version 1, so files that tools read today do not
+change; both versions are read.
 """
 
 from __future__ import annotations
@@ -23,16 +30,25 @@ from .ir import Controller, ExplicitPomdp
 from .textfile import listing, read_text
 
 FORMAT = "almostsure-controller/1"
+FORMAT_WEIGHTED = "almostsure-controller/2"
+FORMATS = (FORMAT, FORMAT_WEIGHTED)
 
 
 def controller_to_json(controller: Controller, model: str) -> dict[str, Any]:
     """The JSON object of a controller, with nodes and updates in a deterministic order."""
     nodes = [{"id": m, "label": controller.labels[m], "actions": sorted(controller.actions[m])}
              for m in range(controller.num_nodes)]
+    weights = controller.weights
+    if weights is not None and all(len(set(weights[m].values())) <= 1
+                                   for m in range(controller.num_nodes)):
+        weights = None                  # uniform everywhere: version 1
+    if weights is not None:
+        for m, node in enumerate(nodes):
+            node["weights"] = {a: weights[m][a] for a in node["actions"]}
     updates = [{"node": m, "action": a, "observation": z, "next": sorted(nxt)}
                for (m, a, z), nxt in sorted(controller.update.items())]
-    return {"format": FORMAT, "model": model, "initial": sorted(controller.initial),
-            "nodes": nodes, "updates": updates}
+    return {"format": FORMAT if weights is None else FORMAT_WEIGHTED, "model": model,
+            "initial": sorted(controller.initial), "nodes": nodes, "updates": updates}
 
 
 def controller_text(controller: Controller, model: str) -> str:
@@ -87,11 +103,13 @@ def _require(cond: bool, message: str, file: str) -> None:
 
 def controller_from_json(data: Any, file: str = "<controller>") -> Controller:
     """Build a :class:`Controller` from its JSON object (schema in the module docstring)."""
-    _require(isinstance(data, dict) and data.get("format") == FORMAT,
-             f"not a controller: expected an object with \"format\": \"{FORMAT}\"", file)
+    _require(isinstance(data, dict) and data.get("format") in FORMATS,
+             f"not a controller: expected an object with \"format\": \"{FORMAT_WEIGHTED}\" "
+             f"(or \"{FORMAT}\")", file)
+    versioned = data["format"] == FORMAT_WEIGHTED
     nodes, updates, initial = data.get("nodes"), data.get("updates"), data.get("initial")
     _require(isinstance(nodes, list) and nodes, "\"nodes\" must be a non-empty list", file)
-    labels, actions = [], []
+    labels, actions, weights = [], [], []
     for i, node in enumerate(nodes):
         _require(isinstance(node, dict) and node.get("id") == i,
                  f"nodes[{i}] must be an object with \"id\": {i}", file)
@@ -101,6 +119,7 @@ def controller_from_json(data: Any, file: str = "<controller>") -> Controller:
         _require(acts, f"nodes[{i}].actions is empty, expected the actions the node plays", file)
         labels.append(str(node.get("label", "")))
         actions.append(frozenset(acts))
+        weights.append(_weights(node, i, acts, file) if versioned else None)
     _require(isinstance(initial, list) and all(_is_node(m, len(nodes)) for m in initial),
              "\"initial\" must be a list of node ids", file)
     _require(initial, "\"initial\" is empty, expected at least one node id", file)
@@ -121,7 +140,25 @@ def controller_from_json(data: Any, file: str = "<controller>") -> Controller:
         _require(key not in update, f"updates[{i}] repeats node {key[0]}, action {key[1]!r}, "
                                     f"observation {key[2]!r}", file)
         update[key] = frozenset(entry["next"])
-    return Controller(tuple(labels), frozenset(initial), tuple(actions), update)
+    if any(w is not None for w in weights):
+        given = tuple(w if w is not None else {a: 1.0 for a in actions[m]}
+                      for m, w in enumerate(weights))
+    else:
+        given = None
+    return Controller(tuple(labels), frozenset(initial), tuple(actions), update, given)
+
+
+def _weights(node: dict, i: int, acts: list[str], file: str) -> dict[str, float] | None:
+    """The optional ``weights`` of nodes[i] (version 2): a positive finite number for every
+    action of the node and for nothing else."""
+    if "weights" not in node:
+        return None
+    w = node["weights"]
+    _require(isinstance(w, dict) and set(w) == set(acts) and all(
+        isinstance(x, (int, float)) and not isinstance(x, bool) and 0 < x < float("inf")
+        for x in w.values()),
+        f"nodes[{i}].weights must give a positive number for each action of the node", file)
+    return {a: float(x) for a, x in w.items()}
 
 
 def _is_node(value: Any, count: int) -> bool:

@@ -2,7 +2,7 @@
 
 0 winning (``verify``: accepted), 1 not winning (rejected), 2 bad input or usage, 3 stopped
 by a limit (or out of memory), 4 internal error (the traceback is saved to a file the line
-names), 130 interrupted (Ctrl-C), 143 terminated (SIGTERM).  Standard output and standard
+names), 5 a controller was found but a limit stopped its independent check, 130 interrupted (Ctrl-C), 143 terminated (SIGTERM).  Standard output and standard
 error never fail on a character they cannot encode (it is written as an escape), and a full
 standard output (an ``OSError`` without a file name: reading and writing files give
 :class:`InputError`) is a one-line error.
@@ -22,6 +22,8 @@ from .errors import InputError, printable
 from .limits import LimitReached
 
 EXIT_WINNING, EXIT_NOT_WINNING, EXIT_ERROR, EXIT_LIMIT, EXIT_INTERNAL = 0, 1, 2, 3, 4
+EXIT_UNCHECKED = 5
+"""``check``: a controller was found (YES), but a limit stopped its independent check."""
 EXIT_INTERRUPTED, EXIT_TERMINATED = 128 + signal.SIGINT, 128 + signal.SIGTERM
 
 

@@ -58,13 +58,17 @@ class Controller:
 
     ``actions[m]`` is act(m), ``update[(m, action, observation)]`` is upd(m, a, z), and
     ``labels[m]`` is a human-readable comment (the belief support and guess of the node);
-    the checker never reads labels.
+    the checker never reads labels.  ``weights`` (optional) gives, per node, a positive
+    weight for each action of act(m): the node plays a with probability w(a) / sum(w) instead
+    of uniformly.  Only which actions have positive probability matters for an almost-sure
+    verdict, so the checker never reads weights either (``simulate`` does).
     """
 
     labels: tuple[str, ...]
     initial: frozenset[int]
     actions: tuple[frozenset[str], ...]
     update: Mapping[tuple[int, str, str], frozenset[int]]
+    weights: tuple[Mapping[str, float], ...] | None = None
 
     @property
     def num_nodes(self) -> int:
