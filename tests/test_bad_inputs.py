@@ -194,7 +194,8 @@ CASES: dict[str, Case] = {
     "json_no_initial.json": Case('{file}: "initial" is empty, expected at least one node id'),
     "json_non_utf8.json": Case("{file}:1:52: invalid UTF-8 byte 0xe9, expected a UTF-8 text file"),
     "json_not_object.json": Case(
-        '{file}: not a controller: expected an object with "format": "almostsure-controller/1"'),
+        '{file}: not a controller: expected an object with "format": '
+        '"almostsure-controller/2" (or "almostsure-controller/1")'),
     "json_nul_byte.json": Case("{file}:1:37: invalid JSON: Expecting ',' delimiter"),
     "json_truncated.json": Case("{file}:1:104: invalid JSON: Expecting ',' delimiter"),
     "json_unknown_action.json": Case(
@@ -206,7 +207,8 @@ CASES: dict[str, Case] = {
     "json_update_action_not_played.json": Case(
         "{file}: updates[0] is for action 'b', which node 0 does not play"),
     "json_wrong_format.json": Case(
-        '{file}: not a controller: expected an object with "format": "almostsure-controller/1"'),
+        '{file}: not a controller: expected an object with "format": '
+        '"almostsure-controller/2" (or "almostsure-controller/1")'),
     "ltl_dangling_operator.ltl": Case(
         "--ltl:1:17: expected '!', '(', '-', '<>', 'F', 'G', 'X', '[]', 'false', 'max', 'min', "
         '\'true\', a name, a number or a quoted name ("goal"), found end of input'),

@@ -25,11 +25,13 @@ def test_yes_text_report_and_controller_file(tmp_path: Path, capsys) -> None:
     assert lines[1] == "verdict:    YES: a finite-memory controller wins almost surely"
     assert lines[3] == ("sizes:      7 states, 15 after the reduction, 12 belief supports "
                         "(largest 2), 27 product states")
-    assert lines[4] == (f"controller: 16 nodes, written to {out}; controller accepted: "
-                        "17 reachable configurations, 2 bottom SCCs, all with even minimum "
+    assert lines[4] == (f"controller: 6 nodes, deterministic (16 extracted, 8 deterministic, "
+                        f"6 minimised), written to {out}; controller accepted: "
+                        "8 reachable configurations, 2 bottom SCCs, all with even minimum "
                         "priority")
     controller = read_controller(out)
-    assert controller.num_nodes == 16
+    assert controller.num_nodes == 6
+    assert all(len(acts) == 1 for acts in controller.actions)
     assert check_controller(read_pps(YES_MODEL), controller).ok
 
 

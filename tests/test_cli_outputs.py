@@ -60,7 +60,7 @@ def test_controller_json_schema(outputs) -> None:
     assert [node["id"] for node in data["nodes"]] == list(range(len(data["nodes"])))
     for node in data["nodes"]:
         assert set(node) == {"id", "label", "actions"} and node["actions"]
-        assert re.fullmatch(r"Y=\{.*\} R=\{.*\}", node["label"])
+        assert re.fullmatch(r"Y=\{.*\} R=\{.*\}( \(and \d+ equivalent nodes\))?", node["label"])
     for update in data["updates"]:
         assert set(update) == {"node", "action", "observation", "next"} and update["next"]
     assert check_controller(read_pps(YES_MODEL), controller_from_json(data)).ok
@@ -71,8 +71,13 @@ def test_dot_parses_back_to_the_controller(outputs) -> None:
     dot = outputs["c.dot"].read_text(encoding="utf-8")
     nodes = re.findall(r"^  n(\d+) \[label=", dot, re.M)
     assert sorted(map(int, nodes)) == list(range(controller.num_nodes))
-    edges = {(int(m), int(n)): set(label.split("\\n")) for m, n, label in
-             re.findall(r'^  n(\d+) -> n(\d+) \[label="([^"]*)"\];', dot, re.M)}
+    edges: dict[tuple[int, int], set[str]] = {}
+    for m, n, label in re.findall(r'^  n(\d+) -> n(\d+) \[label="([^"]*)"\];', dot, re.M):
+        for line in label.split("\\n"):        # "action: z1, z2", or "action: *" for all
+            action, _, observations = line.partition(": ")
+            every = {z for (k, a, z) in controller.update if k == int(m) and a == action}
+            for z in (every if observations == "*" else observations.split(", ")):
+                edges.setdefault((int(m), int(n)), set()).add(f"{action}/{z}")
     expected: dict[tuple[int, int], set[str]] = {}
     for (m, a, z), nxt in controller.update.items():
         for n in nxt:
@@ -95,12 +100,13 @@ def test_shield_is_the_winning_region(outputs) -> None:
     shield = json.loads(outputs["shield.json"].read_text(encoding="utf-8"))
     assert shield["format"] == "almostsure-shield/1"
     controller = controller_from_json(json.loads(outputs["c.json"].read_text(encoding="utf-8")))
-    played = dict(zip(controller.labels, controller.actions))
+    played = dict(zip((label.split(" (and ")[0] for label in controller.labels),
+                      controller.actions))
     entries = {f"Y={{{', '.join(e['support'])}}} R={{{', '.join(e['guess'])}}}": e
                for e in shield["entries"]}
     assert set(played) <= set(entries)           # the controller lives in the winning region
-    for label, actions in played.items():
-        assert set(entries[label]["actions"]) == actions
+    for label, actions in played.items():        # and plays one of the allowed actions
+        assert len(actions) == 1 and actions <= set(entries[label]["actions"])
     # The whole shield, played permissively, is itself a winning controller.
     labels = sorted(entries)
     index = {label: i for i, label in enumerate(labels)}
@@ -149,7 +155,7 @@ def _hand_written(world_r_action: str) -> dict:
 def test_verify_accepts_ours_and_rejects_a_mutated_controller(outputs, tmp_path) -> None:
     done = run("verify", str(YES_MODEL), str(outputs["c.json"]))
     assert done.returncode == 0
-    assert done.stdout.startswith("controller accepted: 17 reachable configurations")
+    assert done.stdout.startswith("controller accepted: 8 reachable configurations")
     hand = tmp_path / "hand.json"
     hand.write_text(json.dumps(_hand_written("b")), encoding="utf-8")
     done = run("verify", str(YES_MODEL), str(hand))

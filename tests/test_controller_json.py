@@ -35,7 +35,8 @@ def test_invalid_json_names_line_and_column(tmp_path: Path) -> None:
 
 
 @pytest.mark.parametrize("data, message", [
-    ({"nodes": []}, f'not a controller: expected an object with "format": "{FORMAT}"'),
+    ({"nodes": []}, 'not a controller: expected an object with "format": '
+                    '"almostsure-controller/2" (or "almostsure-controller/1")'),
     ({"format": FORMAT, "nodes": [], "initial": [], "updates": []},
      '"nodes" must be a non-empty list'),
     ({"format": FORMAT, "nodes": [{"id": 1, "actions": []}], "initial": [0], "updates": []},
