@@ -11,10 +11,16 @@ Configurations are pairs (s, m) of a state and a node, numbered densely in BFS o
 relation is
 
     (s, m) -> (s', m')   iff   exists a in act(m):  s' in Succ(s, a)  and  m' in upd(m, a, O(s')).
+
+Memory: the graph is kept in typed arrays (4 bytes per configuration and field, 4 per edge,
+in compressed sparse rows), the Tarjan search likewise, and upd(m, a, z) is cached only for
+the (m, a, z) that occur; what remains of Python objects is the one map from (s, m) to the
+configuration's number.
 """
 
 from __future__ import annotations
 
+from array import array
 from collections.abc import Collection
 from dataclasses import dataclass
 
@@ -79,11 +85,11 @@ class _Graph:
     parent[i] is its BFS predecessor (-1 for an initial configuration).
     """
 
-    state: list[int]
-    node: list[int]
-    parent: list[int]
-    start: list[int]
-    edges: list[int]
+    state: array
+    node: array
+    parent: array
+    start: array
+    edges: array
 
 
 def check_controller(pomdp: ExplicitPomdp, controller: Controller) -> CheckResult:
@@ -92,7 +98,7 @@ def check_controller(pomdp: ExplicitPomdp, controller: Controller) -> CheckResul
     Accept iff the controller is well formed and every reachable bottom SCC C of G|C has
     min { p(s) | (s, m) in C } even.
     """
-    graph = _Graph([], [], [], [0], [])
+    graph = _Graph(array("i"), array("i"), array("i"), array("q", [0]), array("i"))
     try:
         _explore(pomdp, controller, graph)
     except _IllFormed as bad:
@@ -149,15 +155,15 @@ def _explore(pomdp: ExplicitPomdp, controller: Controller, graph: _Graph) -> Non
     by increasing index), and raises :class:`_IllFormed` at the first violation:
     act(m) = {} or an unknown action, or upd(m, a, O(s')) undefined, empty or not a node set.
     """
-    num_states, num_obs = pomdp.num_states, len(pomdp.observations)
+    num_states = pomdp.num_states
     action_index = {a: i for i, a in enumerate(pomdp.actions)}
     succ = [[sorted(row) for row in rows] for rows in pomdp.successors]
     obs = pomdp.observation
     state, node, parent = graph.state, graph.node, graph.parent
     start, edges = graph.start, graph.edges
     ids: dict[int, int] = {}                     # m * |S| + s  ->  configuration id
-    # moves[m]: for each a in act(m), (a, name, per-observation cache of upd(m, a, z))
-    moves: list[list[tuple[int, str, list[list[int] | None]]] | None] = \
+    # moves[m]: for each a in act(m), (a, name, cache z -> upd(m, a, z) of the z that occur)
+    moves: list[list[tuple[int, str, dict[int, list[int]]]] | None] = \
         [None] * controller.num_nodes
 
     for m in _node_list(controller.initial, controller.num_nodes, "the set of initial nodes"):
@@ -170,12 +176,12 @@ def _explore(pomdp: ExplicitPomdp, controller: Controller, graph: _Graph) -> Non
         s, m = state[i], node[i]
         row = moves[m]
         if row is None:
-            row = moves[m] = [(a, name, [None] * num_obs)
+            row = moves[m] = [(a, name, {})
                               for a, name in _node_moves(controller, m, action_index, i)]
         out: set[int] = set()
         for a, name, upd_of in row:
             for t in succ[s][a]:
-                upd = upd_of[obs[t]]
+                upd = upd_of.get(obs[t])
                 if upd is None:
                     upd = upd_of[obs[t]] = _update(pomdp, controller, m, name, s, t, i)
                 for m2 in upd:
@@ -222,7 +228,7 @@ def _update(pomdp: ExplicitPomdp, controller: Controller, m: int, action: str, s
         raise _IllFormed(f"{bad.message}, {context}", where) from None
 
 
-def _bottom_sccs(start: list[int], edges: list[int]) -> list[list[int]]:
+def _bottom_sccs(start: array, edges: array) -> list[list[int]]:
     """The bottom SCCs of the graph (start, edges), by an iterative Tarjan.
 
     Tarjan completes SCCs in reverse topological order, so an edge v -> w leaves the SCC of v
@@ -232,11 +238,11 @@ def _bottom_sccs(start: list[int], edges: list[int]) -> list[list[int]]:
     depth is unbounded.
     """
     n = len(start) - 1
-    index = [-1] * n
-    low = [0] * n
-    comp = [-1] * n
-    leaves = [False] * n
-    stack: list[int] = []
+    index = array("i", [-1]) * n
+    low = array("i", [0]) * n
+    comp = array("i", [-1]) * n
+    leaves = bytearray(n)
+    stack = array("i")
     bottoms: list[list[int]] = []
     counter = num_comps = 0
     for root in range(n):
@@ -282,8 +288,8 @@ def _bottom_sccs(start: list[int], edges: list[int]) -> list[list[int]]:
     return bottoms
 
 
-def _pop_scc(stack: list[int], root: int, comp: list[int], number: int,
-             leaves: list[bool]) -> list[int] | None:
+def _pop_scc(stack: array, root: int, comp: array, number: int,
+             leaves: bytearray) -> list[int] | None:
     """Pop the SCC of ``root`` off the Tarjan stack, giving its members component ``number``;
     return the members if the SCC is bottom (no member has a leaving edge), else None."""
     members = []
