@@ -19,11 +19,16 @@ serves the explicit engine, the BDD engine and the antichain layout's listed con
    fixpoint  mu X. Goal \/ Pre(X), ranked by iteration): d(s, m) is the rank.  An action a
    of node m is *progressing* at s in Y(m) when it realises the rank, that is, some move
    (a, t, m') with m' in upd(m, a, O(t)) goes from (s, m) to rank d(s, m) - 1 (for a goal
-   configuration: the first layer it is a predecessor of, the return distance).
-   score(m, a) = the number of states of Y(m) at which a is progressing; the *progress
-   action* sigma(m) maximises (score, then the earliest layer, then the model's action
-   order), and the progress successor nu(m, a, z) in upd(m, a, z) is the next node through
-   which most of those progress moves go (then the lowest node number).
+   configuration: the first layer it is a predecessor of, the return distance).  Write
+   v(s, m, a) = 1 + min { d(t, m') | t in Succ(s, a), m' in upd(m, a, O(t)) } (the layer at
+   which the search first meets (s, m) through a; 4 (L + 1) if never, L the number of
+   layers).  The *progress action* sigma(m) minimises  cost(m, a) = sum over s in Y(m) of
+   v(s, m, a)  (the whole support's distance to the goal after a), then maximises the
+   number of states of Y(m) at which a is progressing, then comes first in the model's
+   action order.  (Maximising that number alone was tried first: on Maze A liveness and
+   recurrence-and-avoidance it picked deterministic controllers the checker rejects, where
+   the cost rule's are accepted.)  The progress successor nu(m, a, z) in upd(m, a, z) is the
+   next node through which most of the progress moves go (then the lowest node number).
    The *weighted* controller is the uniform one with weight PROGRESS_SHARE on sigma(m) and
    the rest shared equally by the other actions of m (:func:`weighted`): every allowed action
    keeps a positive probability, so it wins exactly when the uniform one does.
@@ -171,8 +176,9 @@ def progress(g: ExplicitPomdp, c: Controller, y: list[int] | None = None) -> Pro
     goal = goal_states(g)
     done = [y[m] & goal for m in range(n)]       # rank assigned
     seen = [0] * n                               # progressing actions assigned
+    seen_by: dict[tuple[int, str], int] = defaultdict(int)     # (m, a) -> states hit via a
+    cost: dict[tuple[int, str], int] = defaultdict(int)        # (m, a) -> sum of v(s, m, a)
     score: list[dict[str, int]] = [defaultdict(int) for _ in range(n)]
-    first: list[dict[str, int]] = [{} for _ in range(n)]
     via: dict[tuple[int, str, str], dict[int, int]] = defaultdict(lambda: defaultdict(int))
     initial_rank: dict[int, int | None] = {m: None for m in c.initial}
     for m in c.initial:
@@ -192,12 +198,16 @@ def progress(g: ExplicitPomdp, c: Controller, y: list[int] | None = None) -> Pro
                 for t in _bits(targets):
                     for s in pred[aindex[a]].get(t, ()):
                         back |= 1 << s
-                back &= y[m] & ~seen[m]
+                back &= y[m]
+                fresh = back & ~seen_by[(m, a)]
+                if fresh:
+                    seen_by[(m, a)] |= fresh
+                    cost[(m, a)] += layer * fresh.bit_count()
+                back &= ~seen[m]
                 if not back:
                     continue
                 count = back.bit_count()
                 score[m][a] += count
-                first[m].setdefault(a, layer)
                 via[(m, a, z)][m2] += count
                 hits[m] |= back
         frontier = {}
@@ -210,11 +220,15 @@ def progress(g: ExplicitPomdp, c: Controller, y: list[int] | None = None) -> Pro
                 if m in initial_rank and initial_rank[m] is None and new >> g.initial & 1:
                     initial_rank[m] = layer
     actions = []
+    never = 4 * (layer + 1)                 # v(s, m, a) when a never leads towards the goal
     for m in range(n):
-        order = sorted(c.actions[m], key=lambda a: (-score[m].get(a, 0),
-                                                   first[m].get(a, layer + 1),
-                                                   aindex.get(a, len(aindex)), a))
-        actions.append(order[0])
+        size = y[m].bit_count()
+
+        def total(a: str) -> int:
+            hit = seen_by.get((m, a), 0)
+            return cost.get((m, a), 0) + never * (size - hit.bit_count())
+        actions.append(min(c.actions[m], key=lambda a: (total(a), -score[m].get(a, 0),
+                                                       aindex.get(a, len(aindex)), a)))
     successor = {}
     for (m, a, z), nxt in c.update.items():
         counts = via.get((m, a, z), {})

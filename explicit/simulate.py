@@ -92,3 +92,13 @@ def witnessed(trace: Iterable[Step], steps: int, reach_target: frozenset[int] | 
         if step.time >= half:
             lowest = step.priority if lowest is None else min(lowest, step.priority)
     return reached if reach_target is not None else lowest % 2 == 0
+
+
+def reach_time(trace: Iterable[Step], reach_target: frozenset[int]) -> int | None:
+    """The first time the trace is in ``reach_target`` (None if never), reading the whole
+    trace as :func:`witnessed` does, so that both see the same runs for a seed."""
+    first = None
+    for step in trace:
+        if first is None and step.state in reach_target:
+            first = step.time
+    return first

@@ -24,7 +24,7 @@ from typing import Any
 from explicit.check import check_controller
 from explicit.controller_shrink import shrink
 from explicit.explain import shield, why_not
-from explicit.simulate import simulate, witnessed
+from explicit.simulate import reach_time, simulate, witnessed
 from explicit.methods import METHODS, NotApplicable
 from explicit.solver import Solution, solve
 from symbolic import solver as symbolic_solver
@@ -520,13 +520,21 @@ def _simulate(args: argparse.Namespace) -> int:
                           f"{g.observations[step.observation]} | {step.node} | "
                           f"{step.action or '-'} | {step.support_size} | {step.priority}")
                 return EXIT_WINNING
-            witnesses = sum(witnessed(trace, args.steps, loaded.reach_target)
-                            for trace in traces)
+            if loaded.reach_target is not None:
+                hits = [t for t in (reach_time(trace, loaded.reach_target) for trace in traces)
+                        if t is not None]
+                witnesses = len(hits)
+            else:
+                witnesses = sum(witnessed(trace, args.steps, None) for trace in traces)
         except ValueError as err:
             raise InputError(str(err), args.controller_file) from None
-    what = "reached the target" if loaded.reach_target is not None else \
-        "had an even minimum priority over the second half"
-    print(f"{witnesses} of {args.runs} runs {what} ({witnesses / args.runs:.3f})")
+    if loaded.reach_target is None:
+        print(f"{witnesses} of {args.runs} runs had an even minimum priority over the second "
+              f"half ({witnesses / args.runs:.3f})")
+        return EXIT_WINNING
+    mean = f"; mean steps to it {sum(hits) / len(hits):.2f}" if hits else ""
+    print(f"{witnesses} of {args.runs} runs reached the target ({witnesses / args.runs:.3f})"
+          f"{mean}")
     return EXIT_WINNING
 
 
