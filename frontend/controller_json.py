@@ -52,8 +52,17 @@ def controller_to_json(controller: Controller, model: str) -> dict[str, Any]:
 
 
 def controller_text(controller: Controller, model: str) -> str:
-    """The controller file's text (``outputs.py`` writes it)."""
-    return json.dumps(controller_to_json(controller, model), indent=1) + "\n"
+    """The controller file's text (``outputs.py`` writes it): the JSON object with one node
+    and one update per line (the same object as ``json.dumps`` of :func:`controller_to_json`,
+    in a third of the bytes of an indented dump)."""
+    data = controller_to_json(controller, model)
+    head = ", ".join(f"{json.dumps(key)}: {json.dumps(data[key])}"
+                     for key in ("format", "model", "initial"))
+    parts = [f"{{{head},"]
+    for key in ("nodes", "updates"):
+        items = ",\n  ".join(json.dumps(item) for item in data[key])
+        parts.append(f' "{key}": [\n  {items}]' if items else f' "{key}": []')
+    return parts[0] + "\n" + ",\n".join(parts[1:]) + "}\n"
 
 
 def read_json_object(path: str | os.PathLike) -> Any:

@@ -6,7 +6,9 @@ weights, where it has them) and, per action, where each observation leads, obser
 lead to the same next nodes on one line::
 
     controller of "maze": 4 nodes, initial node 0
-    observations: o1 = "x=0, y=1", o2 = "x=1, y=1"
+    observations:
+      o1 = "x=0, y=1"
+      o2 = "x=1, y=1"
     node 0  (Y={s0})
       plays east
       east: o1 -> 1; o2 -> 2
@@ -17,7 +19,7 @@ lead to the same next nodes on one line::
 
 ``a -> 0 or 3`` means the next node is chosen uniformly among 0 and 3.  Observation names
 longer than :data:`SHORT_NAME` characters (or containing separators) are written o1, o2, ...
-(numbered in sorted order of the names the controller uses) with the legend on the second
+(numbered in sorted order of the names the controller uses) with the legend after the first
 line; otherwise they are written as they are and there is no legend.
 """
 
@@ -81,7 +83,8 @@ def show_controller(controller: Controller, model: str) -> str:
              f'node{"s" if len(initial) > 1 else ""} {", ".join(map(str, initial))}']
     entries = legend(names)
     if entries:
-        lines.append("observations: " + ", ".join(entries))
+        lines.append("observations:")
+        lines.extend(f"  {entry}" for entry in entries)
     for m in range(count):
         label = controller.labels[m]
         lines.append(f"node {m}" + (f"  ({label})" if label else ""))
