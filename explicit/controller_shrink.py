@@ -245,7 +245,7 @@ def weighted(c: Controller, prog: Progress) -> Controller:
         if len(acts) == 1:
             weights.append({best: 1.0})
         else:
-            rest = (1 - PROGRESS_SHARE) / (len(acts) - 1)
+            rest = round((1 - PROGRESS_SHARE) / (len(acts) - 1), 12)
             weights.append({a: PROGRESS_SHARE if a == best else rest for a in sorted(acts)})
     return Controller(c.labels, c.initial, c.actions, c.update, tuple(weights))
 
