@@ -4,6 +4,11 @@
   almost surely; every YES controller is checked independently before it is printed.
 * ``almostsure verify MODEL CONTROLLER.json``: run the independent checker on any controller.
 * ``almostsure simulate MODEL CONTROLLER.json``: run the model under a controller.
+* ``almostsure show-controller CONTROLLER.json``: print a controller file compactly.
+
+The output controller of ``check`` is the extracted one post-processed by
+``explicit/controller_shrink.py`` (deterministic if the checker accepts it, else weighted;
+minimised), unless ``--raw-controller`` or ``--no-check``.
 
 Exit status (``exits.py``): 0 winning (or controller accepted), 1 not winning (or rejected),
 2 bad input or usage, 3 stopped by a limit, 4 internal error (such as a controller the checker
