@@ -40,6 +40,7 @@ class CheckResult:
     (sorted by state index, then node), ``bad_priority`` is its odd minimum priority, and
     ``path`` is a shortest path of configurations from an initial one into it; on an
     ill-formed controller ``path`` leads to the configuration where the violation occurs.
+    ``bad_nodes`` are the controller nodes of every bad bottom SCC (for repairs).
     """
 
     ok: bool
@@ -49,6 +50,7 @@ class CheckResult:
     bad_scc: tuple[Config, ...] = ()
     path: tuple[Config, ...] = ()
     bad_priority: int | None = None
+    bad_nodes: frozenset[int] = frozenset()
 
     def explain(self) -> str:
         """Multi-line text: the message, then the bad bottom SCC and the path, if any."""
@@ -119,7 +121,8 @@ def check_controller(pomdp: ExplicitPomdp, controller: Controller) -> CheckResul
                f"(size {len(scc)}, entered at {_show(_config(pomdp, graph, entry))})")
     return CheckResult(False, message, n, len(bottoms),
                        bad_scc=tuple(_config(pomdp, graph, i) for i in members),
-                       path=_path_to(pomdp, graph, entry), bad_priority=p)
+                       path=_path_to(pomdp, graph, entry), bad_priority=p,
+                       bad_nodes=frozenset(graph.node[i] for _, _, c in bad for i in c))
 
 
 def _config(pomdp: ExplicitPomdp, graph: _Graph, i: int) -> Config:

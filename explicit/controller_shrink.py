@@ -38,7 +38,10 @@ serves the explicit engine, the BDD engine and the antichain layout's listed con
    reachable under these choices (:func:`deterministic`).  It may lose (the rank is a
    heuristic: a single action need not make progress at every state of the support), so it
    is kept only when the independent checker accepts it; otherwise the weighted controller is
-   the output ("randomised").
+   the output ("randomised").  Before that, step 3b repairs it (:func:`mixed`): the nodes of
+   every bad bottom SCC the checker finds play as the weighted controller does (all allowed
+   actions and next nodes), the others stay deterministic; checked again, up to MAX_REPAIRS
+   rounds.  Only the output's graph matters, so this is still a witness when accepted.
 
 4. **Minimisation** (:func:`minimise`), as for DFAs (Moore's partition refinement): start
    from the partition by (act(m), weights of m); split blocks until every two nodes of a
@@ -63,6 +66,8 @@ from typing import Any
 
 from frontend.ir import Controller, ExplicitPomdp
 
+MAX_REPAIRS = 8
+"""Rounds of step 3b (each one more check) before the weighted controller is output."""
 PROGRESS_SHARE = 0.9
 """The probability the weighted controller gives the progress action of a node that has other
 actions too (as the certificate's running controller does)."""
@@ -252,17 +257,27 @@ def weighted(c: Controller, prog: Progress) -> Controller:
 
 def deterministic(g: ExplicitPomdp, c: Controller, prog: Progress) -> Controller:
     """Step 3: one action and one next node everywhere, trimmed to the reachable nodes."""
+    return trim(g, deterministic_untrimmed(c, prog))
+
+
+def deterministic_untrimmed(c: Controller, prog: Progress) -> Controller:
+    """Step 3 before trimming: the nodes keep their numbers."""
     ranked = sorted(c.initial, key=lambda m: (prog.initial_rank[m] is None,
                                              prog.initial_rank[m] or 0, m))
     update = {key: frozenset({prog.successor[key]}) for key in c.update
               if key[1] == prog.action[key[0]]}
     actions = tuple(frozenset({a}) for a in prog.action)
-    return trim(g, Controller(c.labels, frozenset(ranked[:1]), actions, update))
+    return Controller(c.labels, frozenset(ranked[:1]), actions, update)
 
 
 def trim(g: ExplicitPomdp, c: Controller) -> Controller:
     """The nodes reachable from the initial ones through act and upd, numbered breadth first
     (actions by name, observations in G's order); labels and weights follow their nodes."""
+    return _trim(g, c)[0]
+
+
+def _trim(g: ExplicitPomdp, c: Controller) -> tuple[Controller, list[int]]:
+    """:func:`trim`, and the old number of every new node."""
     zorder = {z: i for i, z in enumerate(g.observations)}
     keys: dict[int, list[tuple[str, str]]] = defaultdict(list)
     for m, a, z in c.update:
@@ -289,7 +304,23 @@ def trim(g: ExplicitPomdp, c: Controller) -> Controller:
               for (m, a, z), nxt in c.update.items() if m in number and a in c.actions[m]}
     weights = None if c.weights is None else tuple(c.weights[m] for m in order)
     return Controller(tuple(c.labels[m] for m in order), frozenset(number[m] for m in c.initial),
-                      tuple(c.actions[m] for m in order), update, weights)
+                      tuple(c.actions[m] for m in order), update, weights), order
+
+
+def mixed(g: ExplicitPomdp, c: Controller, prog: Progress, randomised: set[int]
+          ) -> tuple[Controller, list[int]]:
+    """Step 3b: the deterministic controller, except at the nodes of ``randomised``, which
+    play as the weighted controller does (every allowed action, PROGRESS_SHARE on the progress
+    action, every allowed next node); trimmed, with the old number of every new node."""
+    det = deterministic_untrimmed(c, prog)
+    heavy = weighted(c, prog)
+    actions = tuple(c.actions[m] if m in randomised else det.actions[m]
+                    for m in range(c.num_nodes))
+    update = {key: nxt for key, nxt in det.update.items() if key[0] not in randomised}
+    update.update({key: nxt for key, nxt in c.update.items() if key[0] in randomised})
+    weights = tuple(heavy.weights[m] if m in randomised else {prog.action[m]: 1.0}
+                    for m in range(c.num_nodes))
+    return _trim(g, Controller(c.labels, det.initial, actions, update, weights))
 
 
 def minimise(g: ExplicitPomdp, c: Controller) -> Controller:
@@ -354,6 +385,20 @@ def shrink(g: ExplicitPomdp, c: Controller, check: Check) -> Shrunk:
     result = check(g, det)
     accepted = bool(result.ok)
     output, kind = (det, "deterministic") if accepted else (heavy, "randomised")
+    if not accepted:                          # step 3b: randomise where the check failed
+        randomised: set[int] = set()
+        candidate, order, verdict = det, list(range(det.num_nodes)), result
+        for _ in range(MAX_REPAIRS):
+            bad = {order[node] for node in getattr(verdict, "bad_nodes", ())} - randomised
+            if not bad:
+                break
+            randomised |= bad
+            candidate, order = mixed(g, c, prog, randomised)
+            verdict = check(g, candidate)
+            checks += 1
+            if verdict.ok:
+                output = candidate
+                break
     small = minimise(g, output)
     final = check(g, small)
     checks += 1
@@ -364,5 +409,6 @@ def shrink(g: ExplicitPomdp, c: Controller, check: Check) -> Shrunk:
             final, small = check(g, output), output
             checks += 1
     sizes = {"uniform": c.num_nodes, "weighted": heavy.num_nodes,
-             "deterministic": det.num_nodes, "minimised": small.num_nodes}
+             "deterministic": det.num_nodes, "minimised": small.num_nodes,
+             "randomised_nodes": sum(len(a) > 1 for a in small.actions)}
     return Shrunk(small, kind, sizes, accepted, final, checks)

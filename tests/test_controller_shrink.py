@@ -42,8 +42,8 @@ def test_shrink_learn_then_exploit() -> None:
     g, c = _extracted()
     shrunk = shrink(g, c, check_controller)
     assert (shrunk.kind, shrunk.sizes, shrunk.deterministic_accepted, shrunk.checks) == (
-        "deterministic", {"uniform": 16, "weighted": 16, "deterministic": 8, "minimised": 6},
-        True, 2)
+        "deterministic", {"uniform": 16, "weighted": 16, "deterministic": 8, "minimised": 6,
+                          "randomised_nodes": 0}, True, 2)
     out = shrunk.controller
     assert [sorted(a) for a in out.actions] == [["a"], ["a"], ["a"], ["a"], ["a"], ["b"]]
     assert all(len(nxt) == 1 for nxt in out.update.values()) and out.initial == {0}
@@ -83,11 +83,29 @@ def test_fallback_to_the_weighted_controller_when_the_deterministic_one_is_rejec
     shrunk = shrink(g, c, picky)
     assert (shrunk.kind, shrunk.deterministic_accepted, shrunk.sizes) == (
         "randomised", False, {"uniform": 16, "weighted": 16, "deterministic": 8,
-                              "minimised": 14})
+                              "minimised": 14, "randomised_nodes": 12})
     assert shrunk.check.ok and shrunk.controller.weights is not None
     data = json.loads(controller_text(shrunk.controller, "m"))
     assert data["format"] == "almostsure-controller/2"
     assert {n["id"]: n["weights"] for n in data["nodes"]}[0] == {"a": 0.9, "b": 0.1}
+
+
+def test_repair_randomises_only_where_the_deterministic_controller_loses(capsys) -> None:
+    """Hallway 2, liveness: the deterministic controller has a bad bottom SCC; randomising
+    the nodes of its bad bottom SCCs (step 3b) gives a controller accepted with 20 randomised
+    nodes, and
+    both engines give the same one."""
+    hallway = ROOT / "models" / "prism" / "hallway2.prism"
+    props = ROOT / "models" / "prism" / "hallway.props"
+    found = []
+    for engine in ("explicit", "symbolic"):
+        assert main(["check", str(hallway), "--props", str(props), "--property", "liveness",
+                     "--json", "--engine", engine]) == EXIT_WINNING
+        result = json.loads(capsys.readouterr().out)
+        found.append((result["controller_kind"], result["controller_sizes"],
+                      result["controller_checked"]))
+    assert found == [("randomised", {"uniform": 146, "weighted": 146, "deterministic": 27,
+                                     "minimised": 73, "randomised_nodes": 20}, True)] * 2
 
 
 def test_minimise_merges_equal_nodes_and_splits_by_successors() -> None:
@@ -125,7 +143,8 @@ def test_engines_agree_on_the_output_controller(capsys) -> None:
     assert outputs == [{"controller_nodes": 107, "controller_kind": "deterministic",
                         "controller_output_nodes": 10, "controller_checked": True,
                         "controller_sizes": {"uniform": 107, "weighted": 107,
-                                             "deterministic": 11, "minimised": 10},
+                                             "deterministic": 11, "minimised": 10,
+                                             "randomised_nodes": 0},
                         "check_stopped": None}] * 3
 
 
