@@ -22,7 +22,7 @@ from __future__ import annotations
 
 from array import array
 from collections.abc import Collection
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from frontend.ir import Controller, ExplicitPomdp
 
@@ -40,7 +40,8 @@ class CheckResult:
     (sorted by state index, then node), ``bad_priority`` is its odd minimum priority, and
     ``path`` is a shortest path of configurations from an initial one into it; on an
     ill-formed controller ``path`` leads to the configuration where the violation occurs.
-    ``bad_nodes`` are the controller nodes of every bad bottom SCC (for repairs).
+    ``bad_nodes`` are the controller nodes of every bad bottom SCC (for repairs; not part of
+    the comparison of two results).
     """
 
     ok: bool
@@ -50,7 +51,7 @@ class CheckResult:
     bad_scc: tuple[Config, ...] = ()
     path: tuple[Config, ...] = ()
     bad_priority: int | None = None
-    bad_nodes: frozenset[int] = frozenset()
+    bad_nodes: frozenset[int] = field(default=frozenset(), compare=False)
 
     def explain(self) -> str:
         """Multi-line text: the message, then the bad bottom SCC and the path, if any."""
