@@ -39,7 +39,7 @@ ROOT = HERE.parent
 EXTERNAL = ROOT.parent / "shared" / "external-models"
 TOOL = [sys.executable, "-m", "frontend.cli"]
 COLUMNS = ["instance", "objective", "verdict", "uniform", "weighted", "deterministic",
-           "minimised", "kind", "deterministic_found", "json_uniform_bytes",
+           "minimised", "randomised_nodes", "kind", "deterministic_found", "json_uniform_bytes",
            "json_output_bytes", "reach_uniform", "steps_uniform", "reach_output",
            "steps_output", "check_s", "peak_rss_mb", "note"]
 
@@ -120,7 +120,7 @@ def measure(name: str, args: list[str], reach: bool, timeout: float, runs: int,
     result = json.loads(text)
     sizes = result["controller_sizes"] or {}
     record.update({key: sizes.get(key) for key in ("uniform", "weighted", "deterministic",
-                                                  "minimised")})
+                                                  "minimised", "randomised_nodes")})
     record.update(kind=result["controller_kind"],
                   deterministic_found=result["controller_kind"] == "deterministic",
                   json_uniform_bytes=raw.stat().st_size, json_output_bytes=out.stat().st_size,
@@ -183,6 +183,28 @@ def write(records: list[dict], out: Path, args: argparse.Namespace) -> None:
     (out / "controllers.md").write_text("\n".join(lines) + "\n", encoding="utf-8")
 
 
+def _previous(path: Path) -> list[dict]:
+    """The records of an earlier run (numbers as numbers, empty cells as None)."""
+    if not path.exists():
+        return []
+    out = []
+    for row in csv.DictReader(path.open(encoding="utf-8")):
+        record: dict = {}
+        for key, text in row.items():
+            if text == "":
+                record[key] = None
+            elif text in ("True", "False"):
+                record[key] = text == "True"
+            else:
+                try:
+                    record[key] = float(text) if "." in text else int(text)
+                except ValueError:
+                    record[key] = text
+        record["note"] = record.get("note") or ""
+        out.append(record)
+    return out
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--timeout", type=float, default=120.0)
@@ -191,6 +213,9 @@ def main() -> None:
     parser.add_argument("--skip-slow", action="store_true")
     parser.add_argument("--groups", default="table1,external")
     parser.add_argument("--out", type=Path, default=HERE / "results")
+    parser.add_argument("--merge", action="store_true",
+                        help="replace the selected rows in the existing controllers.csv and "
+                             "keep the others")
     args = parser.parse_args()
     instances = []
     if "table1" in args.groups:
@@ -199,12 +224,16 @@ def main() -> None:
         instances += external_instances(args.skip_slow)
     if args.only:
         instances = [i for i in instances if any(o.lower() in i[0].lower() for o in args.only)]
-    records = []
+    records = _previous(args.out / "controllers.csv") if args.merge else []
     with tempfile.TemporaryDirectory() as tmp:
         for name, argv, reach in instances:
             record = measure(name, argv, reach, args.timeout, args.runs, Path(tmp))
             print(json.dumps(record), flush=True)
-            records.append(record)
+            at = [i for i, r in enumerate(records) if r["instance"] == name]
+            if at:
+                records[at[0]] = record
+            else:
+                records.append(record)
             write(records, args.out, args)
     os.sync()
 
