@@ -144,6 +144,9 @@ def write(records: list[dict], out: Path, args: argparse.Namespace) -> None:
         writer = csv.DictWriter(f, COLUMNS, extrasaction="ignore")
         writer.writeheader()
         writer.writerows(records)
+    for r in records:
+        if r.get("kind") == "deterministic" and r.get("randomised_nodes") is None:
+            r["randomised_nodes"] = 0           # rows of a run before the column existed
     yes = [r for r in records if r.get("minimised")]
     reach = [r for r in yes if r["objective"] == "reach" and r.get("reach_output") is not None]
     lines = ["# Witness controllers before and after post-processing", "",
@@ -168,15 +171,20 @@ def write(records: list[dict], out: Path, args: argparse.Namespace) -> None:
              f"{sum(r['reach_output'] >= 0.99 for r in reach)} of {len(reach)}.", "",
              "PAYNT: not installed on this machine (`pip show paynt`: not found; not in "
              "/work/.library/env/machines/python.md), so there is no PAYNT column.", "",
-             "| instance | uniform | det. | output | kind | JSON bytes (uniform -> output) "
-             "| reach 200 (uniform -> output) | mean steps (uniform -> output) | note |",
-             "|---|---:|---:|---:|---|---|---|---|---|"]
+             "Columns: nodes of the extracted (uniform) controller (the weighted one has the "
+             "same graph), of the deterministic candidate (trimmed), of the output "
+             "(minimised), and how many output nodes play more than one action.", "",
+             "| instance | uniform | det. | output | randomised nodes | kind | JSON bytes "
+             "(uniform -> output) | reach 200 (uniform -> output) | mean steps (uniform -> "
+             "output) | note |",
+             "|---|---:|---:|---:|---:|---|---|---|---|---|"]
     for r in records:
         def cell(key: str) -> str:
             value = r.get(key)
             return "-" if value is None else str(value)
         lines.append(f"| {r['instance']} | {cell('uniform')} | {cell('deterministic')} | "
-                     f"{cell('minimised')} | {cell('kind')} | {cell('json_uniform_bytes')} -> "
+                     f"{cell('minimised')} | {cell('randomised_nodes')} | {cell('kind')} | "
+                     f"{cell('json_uniform_bytes')} -> "
                      f"{cell('json_output_bytes')} | {cell('reach_uniform')} -> "
                      f"{cell('reach_output')} | {cell('steps_uniform')} -> "
                      f"{cell('steps_output')} | {r.get('note', '')} |")
