@@ -6,8 +6,10 @@ observations that lead there, labelled with one line per action: ``east: o1, o2`
 observations after which that action leads from the node to the next one; ``*`` when it is
 every observation the node has an update for after that action).  Long observation names are
 abbreviated o1, o2, ... as in the text form (``controller_text.py``) and a legend box lists
-them.  The graph asks Graphviz to scale the drawing down to :data:`PAGE` inches (a screen) and
-lays it out left to right.
+them.  The graph asks Graphviz to scale the drawing down to :data:`PAGE` inches (a screen),
+laid out left to right, or top to bottom when the controller is deeper (breadth-first levels
+from the initial nodes) than twice as wide (nodes on its widest level): long chains then run
+down the screen rather than off it.
 """
 
 from __future__ import annotations
@@ -56,11 +58,49 @@ def edge_labels(controller: Controller, names: dict[str, str]) -> dict[tuple[int
     return labels
 
 
+def _shape(controller: Controller) -> tuple[int, int]:
+    """(levels, average nodes per level) of the layered drawing Graphviz makes: the levels
+    are those of the longest path from the initial nodes once the edges that close a cycle
+    of the depth-first search are left out (as dot does to rank a graph with cycles)."""
+    succ: dict[int, list[int]] = defaultdict(list)
+    for (m, _, _), nxt in sorted(controller.update.items()):
+        succ[m].extend(n for n in sorted(nxt) if n not in succ[m])
+    state: dict[int, int] = {}              # 1 on the DFS stack, 2 finished
+    finished: list[int] = []
+    forward: dict[int, list[int]] = defaultdict(list)
+    for root in sorted(controller.initial):
+        if root in state:
+            continue
+        state[root] = 1
+        stack = [(root, iter(succ[root]))]
+        while stack:
+            m, it = stack[-1]
+            for n in it:
+                if state.get(n) == 1:
+                    continue                # closes a cycle: left out
+                forward[m].append(n)
+                if n not in state:
+                    state[n] = 1
+                    stack.append((n, iter(succ[n])))
+                    break
+            else:
+                state[m] = 2
+                finished.append(m)
+                stack.pop()
+    level = {m: 0 for m in controller.initial}
+    for m in reversed(finished):            # a topological order of the forward edges
+        for n in forward[m]:
+            level[n] = max(level.get(n, 0), level.get(m, 0) + 1)
+    depth = max(level.values(), default=0) + 1
+    return depth, max(1, round(len(level) / depth))
+
+
 def controller_to_dot(controller: Controller, model: str) -> str:
     """DOT text of the controller (deterministic order)."""
     names = observation_names(controller)
+    depth, width = _shape(controller)
     lines = [f"digraph {_quote('controller: ' + model)} {{",
-             f'  rankdir=LR; size="{PAGE}"; ratio=compress;',
+             f'  rankdir={"TB" if depth > 2 * width else "LR"}; size="{PAGE}"; ratio=compress;',
              '  node [shape=box, fontname="Helvetica", fontsize=10];',
              '  edge [fontname="Helvetica", fontsize=9];',
              "  start [shape=point];"]

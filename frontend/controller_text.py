@@ -42,9 +42,42 @@ def observation_names(controller: Controller) -> dict[str, str]:
 
 
 def legend(names: dict[str, str]) -> list[str]:
-    """The ``o1 = "x=0, y=1"`` entries of abbreviated names (empty when none is)."""
-    return [f'{short} = "{z}"' for z, short in sorted(names.items(), key=lambda kv: short_key(kv[1]))
-            if short != z]
+    """The ``o1 = "x=0, y=1"`` entries of abbreviated names (empty when none is).  When the
+    names are valuations of the same variables (``a=1, b=2``), the assignments that every one
+    of them shares come first, once (``every observation: a=1``), and the entries list the
+    others only; of the Boolean variables that differ, an entry names those that are true
+    (``o3 = "x=2, door"``: door=true, every other such variable false)."""
+    shown = [(short, z) for z, short in sorted(names.items(), key=lambda kv: short_key(kv[1]))
+             if short != z]
+    if not shown:
+        return []
+    rest, common = _without_common([z for _, z in shown])
+    lines = [f"every observation: {common}"] if common else []
+    return lines + [f'{short} = "{rest[z]}"' for short, z in shown]
+
+
+def _without_common(names: list[str]) -> tuple[dict[str, str], str]:
+    """name -> the name without the assignments all names share, and those shared ones (as
+    the names write them); the names as they are when they are not alike valuations."""
+    parts = [z.split(", ") for z in names]
+    keys = [x.split("=", 1)[0] for x in parts[0]]
+    alike = len(names) > 1 and all(
+        len(p) == len(keys) and all("=" in x for x in p) and
+        [x.split("=", 1)[0] for x in p] == keys for p in parts)
+    if not alike:
+        return {z: z for z in names}, ""
+    keep = [i for i in range(len(keys)) if len({p[i] for p in parts}) > 1]
+    common = ", ".join(parts[0][i] for i in range(len(keys)) if i not in keep)
+    flags = {i for i in keep if {p[i].split("=", 1)[1] for p in parts} == {"true", "false"}}
+    if flags:
+        common = (common + "; " if common else "") + \
+            f"of {', '.join(keys[i] for i in sorted(flags))}: the true ones"
+
+    def short(p: list[str]) -> str:
+        shown = [keys[i] if i in flags else p[i] for i in keep
+                 if i not in flags or p[i].endswith("=true")]
+        return ", ".join(shown) or "none true"
+    return {z: short(p) for z, p in zip(names, parts)}, common
 
 
 def short_key(short: str) -> tuple[int, str]:

@@ -223,11 +223,22 @@ def test_text_and_dot_abbreviate_long_observations() -> None:
                        frozenset({0})})
     assert show_controller(long, "grid") == (
         'controller of "grid": 1 node, initial node 0\n'
-        'observations:\n  o1 = "x=1, y=2"\n  o2 = "x=2, y=2"\n'
+        'observations:\n  every observation: y=2\n  o1 = "x=1"\n  o2 = "x=2"\n'
         "node 0  (n)\n  plays go\n  go: o1, o2 -> 0\n")
     dot = controller_to_dot(long, "grid")
     assert '  n0 -> n0 [label="go: *"];' in dot
-    assert '  legend [shape=note, label="o1 = \\"x=1, y=2\\"\\no2 = \\"x=2, y=2\\""];' in dot
+    assert ('  legend [shape=note, label="every observation: y=2\\no1 = \\"x=1\\"\\no2 = '
+            '\\"x=2\\""];') in dot
+    flags = Controller(("n",), frozenset({0}), (frozenset({"go"}),),
+                       {(0, "go", f"door={d}, lamp={l}, x=1"): frozenset({0})
+                        for d in ("false", "true") for l in ("false", "true")})
+    assert show_controller(flags, "f").splitlines()[1:7] == [
+        "observations:", "  every observation: x=1; of door, lamp: the true ones",
+        '  o1 = "none true"', '  o2 = "lamp"', '  o3 = "door"', '  o4 = "door, lamp"']
+    chain = Controller(tuple(map(str, range(8))), frozenset({0}), (frozenset({"go"}),) * 8,
+                       {(m, "go", "z"): frozenset({(m + 1) % 8}) for m in range(8)})
+    assert "rankdir=TB" in controller_to_dot(chain, "c")      # deep: top to bottom
+    assert "rankdir=LR" in controller_to_dot(long, "grid")
     assert 'size="13,8"' in dot
 
 
