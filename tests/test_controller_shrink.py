@@ -282,3 +282,22 @@ def test_state_limit_during_the_check_is_exit_status_5(tmp_path: Path) -> None:
         True, None, "limit of 10 states (--max-states) reached by the model's reachable "
                     "states (11 found, 2 expanded)")
     assert read_controller(out).num_nodes == 107
+
+
+def test_checker_reports_the_nodes_of_every_bad_bottom_scc() -> None:
+    """The deterministic candidate of Hallway 2 liveness loses; ``bad_nodes`` covers the
+    reported bad SCC (and the other bad ones: what step 3b randomises)."""
+    from frontend.cli import _parser
+    from frontend.loading import load_model
+    from explicit.controller_shrink import deterministic
+    from explicit.solver import solve
+    args = _parser().parse_args(["check", str(ROOT / "models" / "prism" / "hallway2.prism"),
+                                 "--props", str(ROOT / "models" / "prism" / "hallway.props"),
+                                 "--property", "liveness"])
+    g = load_model(args).pomdp
+    c = solve(g).controller
+    det = deterministic(g, c, progress(g, c))
+    result = check_controller(g, det)
+    assert not result.ok and det.num_nodes == 27
+    assert {node for _, node in result.bad_scc} <= result.bad_nodes
+    assert len(result.bad_nodes) == 20
