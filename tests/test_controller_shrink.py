@@ -301,3 +301,23 @@ def test_checker_reports_the_nodes_of_every_bad_bottom_scc() -> None:
     assert not result.ok and det.num_nodes == 27
     assert {node for _, node in result.bad_scc} <= result.bad_nodes
     assert len(result.bad_nodes) == 20
+
+
+def test_controllers_experiment_on_one_row(tmp_path: Path) -> None:
+    """experiments/controllers.py end to end on Hallway liveness (20 seeded runs)."""
+    done = subprocess.run([sys.executable, "experiments/controllers.py", "--groups", "table1",
+                           "--only", "Hallway liveness", "--runs", "20", "--out",
+                           str(tmp_path)], capture_output=True, text=True, cwd=ROOT,
+                          timeout=300)
+    assert done.returncode == 0, done.stderr
+    import csv
+    [row] = list(csv.DictReader((tmp_path / "controllers.csv").open(encoding="utf-8")))
+    assert {k: row[k] for k in ("instance", "objective", "uniform", "deterministic",
+                                "minimised", "randomised_nodes", "kind", "reach_uniform",
+                                "steps_uniform", "reach_output", "steps_output")} == {
+        "instance": "T1 Hallway liveness", "objective": "reach", "uniform": "106",
+        "deterministic": "24", "minimised": "24", "randomised_nodes": "0",
+        "kind": "deterministic", "reach_uniform": "0.45", "steps_uniform": "82.56",
+        "reach_output": "1.0", "steps_output": "12.05"}
+    assert "| T1 Hallway liveness | 106 | 24 | 24 | 0 | deterministic |" in \
+        (tmp_path / "controllers.md").read_text(encoding="utf-8")
