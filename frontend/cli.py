@@ -431,7 +431,8 @@ def _controller_summary(args: argparse.Namespace, solution: Solution) -> str:
     """'6 nodes, deterministic (16 extracted, 8 deterministic, 6 minimised)', or
     '16 nodes' for the extracted controller."""
     fields = controller_fields(args, solution)
-    text = f"{fields['controller_output_nodes']} nodes"
+    count = fields["controller_output_nodes"]
+    text = f"{count} node{'' if count == 1 else 's'}"
     sizes = fields["controller_sizes"]
     if sizes is None:
         return text if fields["check_stopped"] is None else text + ", extracted, unchecked"
