@@ -171,6 +171,14 @@ def write(records: list[dict], out: Path, args: argparse.Namespace) -> None:
              f"{sum(r['reach_output'] >= 0.99 for r in reach)} of {len(reach)}.", "",
              "PAYNT: not installed on this machine (`pip show paynt`: not found; not in "
              "/work/.library/env/machines/python.md), so there is no PAYNT column.", "",
+             "Notes.  `-` in a simulation column: not a reachability objective, or the 1000 "
+             "runs did not finish within the time limit (the simulator tracks the belief "
+             "support at every step).  The peak memory of the check is in "
+             "`check_memory.md`.  The issue's rover model (a RockSample variant of 3,241 "
+             "states) is not among the files here; the RockSample-like rows are the Table 1 "
+             "RS rows and gridstorm rocks2/rocks3.  Where the deterministic controller is "
+             "rejected, the output randomises the nodes of its bad bottom SCCs only "
+             "(`randomised nodes`).", "",
              "Columns: nodes of the extracted (uniform) controller (the weighted one has the "
              "same graph), of the deterministic candidate (trimmed), of the output "
              "(minimised), and how many output nodes play more than one action.", "",
