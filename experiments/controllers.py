@@ -126,10 +126,10 @@ def measure(name: str, args: list[str], reach: bool, timeout: float, runs: int,
                   json_uniform_bytes=raw.stat().st_size, json_output_bytes=out.stat().st_size,
                   check_s=round(result["times_s"].get("check", 0.0), 3),
                   peak_rss_mb=result["peak_rss_mb"])
-    record["reach_uniform"], record["steps_uniform"] = simulate(args, raw, runs, timeout)
-    if record["reach_uniform"] is not None:      # a reachability objective
+    record["reach_output"], record["steps_output"] = simulate(args, out, runs, timeout)
+    if record["reach_output"] is not None or reach:      # a reachability objective
         record["objective"] = "reach"
-        record["reach_output"], record["steps_output"] = simulate(args, out, runs, timeout)
+        record["reach_uniform"], record["steps_uniform"] = simulate(args, raw, runs, timeout)
     return record
 
 
