@@ -44,10 +44,10 @@ from symbolic.support_controller import LazyController
 
 from .batch import check_each, properties_to_check
 from .controller_dot import controller_to_dot
-from .controller_json import (controller_from_json, controller_text, read_controller,
-                              read_json_object)
+from .controller_json import controller_text, read_controller, read_json_object
 from .errors import InputError
-from .controller_text import show_controller
+from .output_controller import (add_show_controller, controller_fields, controller_summary,
+                                output_controller, show_controller_command)
 from .exits import (EXIT_ERROR, EXIT_INTERNAL, EXIT_LIMIT, EXIT_NOT_WINNING, EXIT_UNCHECKED,
                     EXIT_WINNING, run_command)
 from .limits import LimitReached, Limits, add_limit_arguments, peak_resident_mb, positive_integer
@@ -139,10 +139,7 @@ def _parser() -> argparse.ArgumentParser:
                      help="number of runs; with more than one, print the fraction of runs "
                           "that show the objective's finite-horizon witness")
     add_limit_arguments(sim)
-    show_c = sub.add_parser("show-controller", help="print a controller file compactly",
-                            description="Print a controller file as text: per node its "
-                                        "action(s) and where each observation leads.")
-    show_c.add_argument("controller_file", metavar="CONTROLLER.json")
+    add_show_controller(sub)
     tr = sub.add_parser("translate", help="translate LTL to a deterministic parity automaton",
                         description="Print the min-even deterministic parity automaton of an "
                                     "LTL formula in HOA format (like Spot's ltl2tgba -D -P -H).")
@@ -158,7 +155,7 @@ def _parser() -> argparse.ArgumentParser:
 def main(argv: Sequence[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     command = {"check": _check, "verify": _verify, "simulate": _simulate,
-               "show-controller": _show_controller, "translate": _translate}[args.command]
+               "show-controller": show_controller_command, "translate": _translate}[args.command]
     return run_command(command, args, (InputError, NotApplicable))
 
 
@@ -309,7 +306,7 @@ def _write_outputs(args: argparse.Namespace, loaded: Loaded, solution: Solution,
                    outputs: OutputSet) -> None:
     """Put the outputs this run produced in place together (the others are removed)."""
     name, texts = loaded.name, {}
-    controller = _output_controller(args, solution)
+    controller = output_controller(args, solution)
     if controller is not None:
         if args.controller:
             texts["--controller"] = controller_text(controller, name)
@@ -323,29 +320,6 @@ def _write_outputs(args: argparse.Namespace, loaded: Loaded, solution: Solution,
         text = json.dumps(shield(loaded.pomdp, solution.product, solution.region), indent=1)
         texts["--shield"] = text + "\n"
     outputs.commit(texts)
-
-
-def _output_controller(args: argparse.Namespace, solution: Solution) -> Any:
-    """The controller the run outputs: the shrunk one (``explicit/controller_shrink.py``)
-    when it was made, else the extracted one."""
-    made = getattr(args, "output_controller", None)
-    return made if made is not None else solution.controller
-
-
-def controller_fields(args: argparse.Namespace, solution: Solution) -> dict[str, Any]:
-    """The ``--json`` keys of the output controller (README: ``controller_kind``...)."""
-    controller = _output_controller(args, solution)
-    shrunk = getattr(args, "shrunk", None) if getattr(args, "output_controller", None) else None
-    if controller is None:
-        kind = None
-    elif shrunk is not None:
-        kind = shrunk.kind
-    else:
-        kind = "uniform"
-    return {"controller_kind": kind,
-            "controller_output_nodes": None if controller is None else controller.num_nodes,
-            "controller_sizes": None if shrunk is None else shrunk.sizes,
-            "check_stopped": getattr(args, "check_stopped", None)}
 
 
 def _one_line(stats: dict[str, int]) -> str:
@@ -413,7 +387,7 @@ def _report(loaded: Loaded, file: str, solution: Solution, check_message: str,
                      f"nodes, {stats['bdd_final_nodes']} at the end")
     if solution.controller is not None:
         written = [f"written to {path}" for path in (args.controller, args.dot) if path]
-        lines.append(f"controller: {_controller_summary(args, solution)}"
+        lines.append(f"controller: {controller_summary(args, solution)}"
                      f"{', ' + ', '.join(written) if written else ''}; {check_message}")
     elif getattr(solution, "certificate", None) is not None:
         lines.append(f"controller: belief-support memory (more than {symbolic_solver.LISTED_LIMIT} supports "
@@ -425,30 +399,6 @@ def _report(loaded: Loaded, file: str, solution: Solution, check_message: str,
                   why_not(loaded.pomdp, solution.product, solution.region)]
     lines.append("time:       " + ", ".join(f"{phase} {t:.3f}s" for phase, t in times.items()))
     return "\n".join(lines)
-
-
-def _controller_summary(args: argparse.Namespace, solution: Solution) -> str:
-    """'6 nodes, deterministic (16 extracted, 8 deterministic, 6 minimised)', or
-    '16 nodes' for the extracted controller."""
-    fields = controller_fields(args, solution)
-    count = fields["controller_output_nodes"]
-    text = f"{count} node{'' if count == 1 else 's'}"
-    sizes = fields["controller_sizes"]
-    if sizes is None:
-        return text if fields["check_stopped"] is None else text + ", extracted, unchecked"
-    det = (f"{sizes['deterministic']} deterministic" if fields["controller_kind"] ==
-           "deterministic" else f"deterministic one of {sizes['deterministic']} rejected")
-    return (f"{text}, {fields['controller_kind']} ({sizes['uniform']} extracted, {det}, "
-            f"{sizes['minimised']} minimised)")
-
-
-def _show_controller(args: argparse.Namespace) -> int:
-    """Print a controller file as text (``frontend/controller_text.py``)."""
-    data = read_json_object(args.controller_file)
-    controller = controller_from_json(data, args.controller_file)
-    model = data.get("model", "")
-    print(show_controller(controller, str(model)), end="")
-    return EXIT_WINNING
 
 
 def _verify(args: argparse.Namespace) -> int:

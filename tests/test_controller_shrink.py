@@ -104,6 +104,11 @@ def test_repair_randomises_only_where_the_deterministic_controller_loses(capsys)
         result = json.loads(capsys.readouterr().out)
         found.append((result["controller_kind"], result["controller_sizes"],
                       result["controller_checked"]))
+    assert main(["check", str(hallway), "--props", str(props), "--property", "liveness"]) == 0
+    [line] = [x for x in capsys.readouterr().out.splitlines() if x.startswith("controller:")]
+    assert line.startswith("controller: 73 nodes, randomised at 20 nodes (146 extracted, "
+                           "deterministic one of 27 rejected, 73 minimised); controller "
+                           "accepted: ")
     assert found == [("randomised", {"uniform": 146, "weighted": 146, "deterministic": 27,
                                      "minimised": 73, "randomised_nodes": 20}, True)] * 2
 
