@@ -90,10 +90,11 @@ class Shrunk:
     """The output of :func:`shrink`.
 
     ``kind`` is ``"deterministic"`` (one action per node, one next node per action and
-    observation) or ``"randomised"`` (the weighted controller, where the deterministic one
-    was rejected).  ``sizes`` has the nodes of the ``uniform`` (extracted), ``weighted``
-    (the same graph), ``deterministic`` (after trimming, whether accepted or not) and
-    ``minimised`` (the output) controllers; ``deterministic_accepted`` says whether the
+    observation) or ``"randomised"`` (the deterministic one was rejected: the repaired one of
+    step 3b, or the weighted controller).  ``sizes`` has the nodes of the ``uniform``
+    (extracted), ``weighted`` (the same graph), ``deterministic`` (after trimming, whether
+    accepted or not) and ``minimised`` (the output) controllers, and ``randomised_nodes``
+    (output nodes with more than one action); ``deterministic_accepted`` says whether the
     checker accepted the deterministic one; ``check`` is the checker's result on the output.
     """
 
