@@ -41,7 +41,7 @@ MODES = {"solver (--no-check)": ["--no-check"], "default": [],
 
 def peak(args: list[str], extra: list[str], timeout: float) -> tuple[float | None, str]:
     try:
-        done = subprocess.run(["nice", "-n", "10", sys.executable, "-m", "frontend.cli",
+        done = subprocess.run(["nice", "-n", "10", sys.executable, "-m", "almostsure",
                                "check", *args, "--json", "--quiet", "--timeout", str(timeout),
                                *extra], capture_output=True, text=True, cwd=ROOT,
                               timeout=timeout + 30)

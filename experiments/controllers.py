@@ -37,7 +37,7 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
 EXTERNAL = ROOT.parent / "shared" / "external-models"
-TOOL = [sys.executable, "-m", "frontend.cli"]
+TOOL = [sys.executable, "-m", "almostsure"]
 COLUMNS = ["instance", "objective", "verdict", "uniform", "weighted", "deterministic",
            "minimised", "randomised_nodes", "kind", "deterministic_found", "json_uniform_bytes",
            "json_output_bytes", "reach_uniform", "steps_uniform", "reach_output",

@@ -24,7 +24,7 @@ from array import array
 from collections.abc import Collection
 from dataclasses import dataclass, field
 
-from frontend.ir import Controller, ExplicitPomdp
+from almostsure.frontend.ir import Controller, ExplicitPomdp
 
 Config = tuple[str, int]
 """A configuration as reported to the user: (state name, node index)."""

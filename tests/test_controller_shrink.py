@@ -12,19 +12,19 @@ from pathlib import Path
 
 import pytest
 
-from explicit.check import check_controller
-from explicit.controller_shrink import (PROGRESS_SHARE, minimise, node_supports, progress,
+from almostsure.explicit.check import check_controller
+from almostsure.explicit.controller_shrink import (PROGRESS_SHARE, minimise, node_supports, progress,
                                         shrink, weighted)
-from explicit.simulate import simulate
-from frontend import cli
-from frontend.cli import main
-from frontend.controller_dot import controller_to_dot
-from frontend.controller_json import controller_from_json, controller_text, read_controller
-from frontend.controller_text import show_controller
-from frontend.exits import EXIT_UNCHECKED, EXIT_WINNING
-from frontend.ir import Controller
-from frontend.limits import LimitReached
-from frontend.pps import read_pps
+from almostsure.explicit.simulate import simulate
+from almostsure.frontend import cli
+from almostsure.cli import main
+from almostsure.frontend.controller_dot import controller_to_dot
+from almostsure.frontend.controller_json import controller_from_json, controller_text, read_controller
+from almostsure.frontend.controller_text import show_controller
+from almostsure.frontend.exits import EXIT_UNCHECKED, EXIT_WINNING
+from almostsure.frontend.ir import Controller
+from almostsure.frontend.limits import LimitReached
+from almostsure.frontend.pps import read_pps
 
 ROOT = Path(__file__).resolve().parents[1]
 YES_MODEL = ROOT / "models" / "pps" / "learn_then_exploit.txt"
@@ -33,7 +33,7 @@ GRID_PROPS = ROOT / "models" / "prism" / "unknown_grid.props"
 
 
 def _extracted(path: Path = YES_MODEL):
-    from explicit.solver import solve
+    from almostsure.explicit.solver import solve
     g = read_pps(path)
     return g, solve(g).controller
 
@@ -277,7 +277,7 @@ def test_state_limit_during_the_check_is_exit_status_5(tmp_path: Path) -> None:
     """The BDD engine solves without listing states; the check builds the model state by
     state and stops at --max-states: the verdict stands (a subprocess, as users run it)."""
     out = tmp_path / "c.json"
-    done = subprocess.run([sys.executable, "-m", "frontend.cli", "check", str(GRID),
+    done = subprocess.run([sys.executable, "-m", "almostsure", "check", str(GRID),
                            "--props", str(GRID_PROPS), "--property", "1", "--engine",
                            "symbolic", "--max-states", "10", "--json", "--controller",
                            str(out)], capture_output=True, text=True, cwd=ROOT, timeout=120)
@@ -292,10 +292,10 @@ def test_state_limit_during_the_check_is_exit_status_5(tmp_path: Path) -> None:
 def test_checker_reports_the_nodes_of_every_bad_bottom_scc() -> None:
     """The deterministic candidate of Hallway 2 liveness loses; ``bad_nodes`` covers the
     reported bad SCC (and the other bad ones: what step 3b randomises)."""
-    from frontend.cli import _parser
-    from frontend.loading import load_model
-    from explicit.controller_shrink import deterministic
-    from explicit.solver import solve
+    from almostsure.cli import _parser
+    from almostsure.loading import load_model
+    from almostsure.explicit.controller_shrink import deterministic
+    from almostsure.explicit.solver import solve
     args = _parser().parse_args(["check", str(ROOT / "models" / "prism" / "hallway2.prism"),
                                  "--props", str(ROOT / "models" / "prism" / "hallway.props"),
                                  "--property", "liveness"])
