@@ -41,7 +41,7 @@ from .controller_dot import controller_to_dot
 from .controller_json import controller_text, read_controller, read_json_object
 from .errors import InputError
 from .exits import (EXIT_ERROR, EXIT_INTERNAL, EXIT_LIMIT, EXIT_NOT_WINNING, EXIT_WINNING,
-                    run_command)
+                    add_debug_argument, run_command)
 from .limits import LimitReached, Limits, add_limit_arguments, peak_resident_mb, positive_integer
 from .outputs import OutputSet, command_files
 from .loading import PRISM_SUFFIXES, Loaded, add_model_arguments, load_model
@@ -136,6 +136,8 @@ def _parser() -> argparse.ArgumentParser:
     tr.add_argument("--stats", action="store_true",
                     help="print the formula as read and the automaton's size and priorities "
                          "instead of the automaton")
+    for subcommand in sub.choices.values():
+        add_debug_argument(subcommand)
     return parser
 
 

@@ -1,8 +1,10 @@
 """Exit statuses of the ``almostsure`` command, and the one line that explains each failure.
 
 0 winning (``verify``: accepted), 1 not winning (rejected), 2 bad input or usage, 3 stopped
-by a limit (or out of memory), 4 internal error (the traceback is saved to a file the line
-names), 130 interrupted (Ctrl-C), 143 terminated (SIGTERM).  Standard output and standard
+by a limit (or out of memory), 4 internal error, 130 interrupted (Ctrl-C), 143 terminated
+(SIGTERM).  An internal error is one line naming the exception and the file its report was
+saved to (the command line, the versions and the traceback, ready for a bug report); with
+``--debug`` (:func:`add_debug_argument`) the traceback is also printed on standard error.  Standard output and standard
 error never fail on a character they cannot encode (it is written as an escape), and a full
 standard output (an ``OSError`` without a file name: reading and writing files give
 :class:`InputError`) is a one-line error.
@@ -11,7 +13,9 @@ standard output (an ``OSError`` without a file name: reading and writing files g
 from __future__ import annotations
 
 import argparse
+import importlib.metadata
 import os
+import platform
 import signal
 import sys
 import tempfile
@@ -23,6 +27,13 @@ from .limits import LimitReached
 
 EXIT_WINNING, EXIT_NOT_WINNING, EXIT_ERROR, EXIT_LIMIT, EXIT_INTERNAL = 0, 1, 2, 3, 4
 EXIT_INTERRUPTED, EXIT_TERMINATED = 128 + signal.SIGINT, 128 + signal.SIGTERM
+
+
+def add_debug_argument(parser: argparse.ArgumentParser) -> None:
+    """``--debug``: the traceback of an internal error on standard error, after its line."""
+    parser.add_argument("--debug", action="store_true",
+                        help="on an internal error (exit status 4), also print the traceback "
+                             "on stderr (it is always saved to the file the error names)")
 
 
 class Terminated(BaseException):
@@ -55,12 +66,12 @@ def run_command(command: Callable[[argparse.Namespace], int], args: argparse.Nam
         return EXIT_ERROR
     except OSError as err:                  # files are InputErrors: this is standard output
         if err.filename is not None:
-            return _internal(err)
+            return _internal(err, getattr(args, "debug", False))
         _silence_stdout()
         return _report("error", f"cannot write the standard output: {err.strerror}",
                        EXIT_ERROR)
     except Exception as err:                # noqa: BLE001 - every other failure is a bug
-        return _internal(err)
+        return _internal(err, getattr(args, "debug", False))
     finally:
         signal.signal(signal.SIGTERM, previous)
 
@@ -74,9 +85,11 @@ def _report(kind: str, what: object, status: int) -> int:
     return status
 
 
-def _internal(err: BaseException) -> int:
-    """One line naming the exception and the file its traceback was saved to."""
-    text = "".join(traceback.format_exception(err))
+def _internal(err: BaseException, debug: bool = False) -> int:
+    """One line naming the exception and the file its report was saved to (and, with
+    ``debug``, the traceback after it)."""
+    trace = "".join(traceback.format_exception(err))
+    text = _bug_report(trace)
     try:
         fd, path = tempfile.mkstemp(prefix="almostsure-traceback-", suffix=".txt")
         with os.fdopen(fd, "w", encoding="utf-8", errors="backslashreplace") as out:
@@ -88,8 +101,27 @@ def _internal(err: BaseException) -> int:
         message = printable(str(err))[:200]
     except Exception:                       # noqa: BLE001 - str() of a broken exception
         message = "?"
-    return _report("internal error", f"{type(err).__name__}: {message}; {where}",
-                   EXIT_INTERNAL)
+    status = _report("internal error", f"{type(err).__name__}: {message}; {where}",
+                     EXIT_INTERNAL)
+    if debug:
+        sys.stderr.write(trace)
+    return status
+
+
+def _bug_report(trace: str) -> str:
+    """What a bug report needs: the command line, the working folder, the versions and the
+    traceback."""
+    try:
+        version = importlib.metadata.version("almostsure")
+    except importlib.metadata.PackageNotFoundError:
+        version = "unknown (not installed)"
+    command = " ".join(os.fsdecode(a) if isinstance(a, bytes) else a for a in sys.argv)
+    try:
+        folder = os.getcwd()
+    except OSError as err:                  # the working folder was removed
+        folder = f"unknown ({err.strerror})"
+    return (f"command: {command}\nworking folder: {folder}\nalmostsure {version}, Python "
+            f"{platform.python_version()}, {platform.platform()}\n\n{trace}")
 
 
 def _silence_stdout() -> None:

@@ -14,6 +14,10 @@ one transaction.
   everything at a limit stop).  Two concurrent runs on the same outputs therefore end with one
   run's complete set, never a mix; a failing or interrupted run leaves the previous files as
   they were and no temporary behind.
+* A run killed by SIGKILL (or a power loss) while writing can leave a hidden temporary
+  ``.NAME.almostsure-RANDOM.tmp`` next to a target: the next run that commits outputs to that
+  target removes it (:func:`_remove_stale`; the temporaries of live runs are locked and
+  kept).  Killed between two renames of one commit (a few system calls), it can leave a mix.
 """
 
 from __future__ import annotations
@@ -25,7 +29,7 @@ import os
 import signal
 import stat
 import tempfile
-from collections.abc import Iterator, Mapping
+from collections.abc import Iterable, Iterator, Mapping
 
 from .errors import InputError
 
@@ -33,6 +37,7 @@ OUTPUT_OPTIONS = ("controller", "dot", "shield", "certificate")
 INPUT_OPTIONS = {"file": "the model file", "props": "the --props file",
                  "hoa": "the --hoa file", "controller_file": "the controller file"}
 STDIN = "-"
+TEMPORARY_TAG, TEMPORARY_SUFFIX = ".almostsure-", ".tmp"
 _HELD_SIGNALS = {signal.SIGINT, signal.SIGTERM, signal.SIGHUP, signal.SIGALRM, signal.SIGUSR1,
                  signal.SIGUSR2}
 _KINDS = ((stat.S_ISCHR, "a character device"), (stat.S_ISBLK, "a block device"),
@@ -72,40 +77,51 @@ class OutputSet:
     def commit(self, texts: Mapping[str, str]) -> None:
         """Put ``texts`` (option -> file content) in place together and remove the stale file
         of every other output; an :class:`InputError` if a file cannot be written, in which
-        case nothing is replaced."""
-        temporaries: dict[str, str] = {}
+        case nothing is replaced.  Under the folder locks it first removes the temporaries
+        that killed runs left next to these targets (:func:`_remove_stale`)."""
+        staged: dict[str, tuple[str, int]] = {}
         try:
             for option, text in texts.items():
-                temporaries[option] = self._staged(option, text)
+                staged[option] = self._staged(option, text)
             with _locked({os.path.dirname(t) for t in self.targets.values()}), _held_signals():
+                _remove_stale(self.targets.values())
                 for option, target in self.targets.items():
-                    self._put(option, target, temporaries.pop(option, None))
+                    entry = staged.get(option)
+                    self._put(option, target, entry[0] if entry is not None else None)
+                    if entry is not None:
+                        del staged[option]
+                        os.close(entry[1])
         finally:
-            for temporary in temporaries.values():
+            for temporary, fd in staged.values():
                 with contextlib.suppress(OSError):
                     os.unlink(temporary)
+                os.close(fd)
 
-    def _staged(self, option: str, text: str) -> str:
-        """A temporary file next to the target of ``option`` holding ``text``."""
+    def _staged(self, option: str, text: str) -> tuple[str, int]:
+        """A temporary file next to the target of ``option`` holding ``text``, and a
+        descriptor holding its lock (see :func:`_remove_stale`)."""
         target = self.targets[option]
+        folder = os.path.dirname(target)
         try:
-            fd, temporary = tempfile.mkstemp(dir=os.path.dirname(target),
-                                             prefix=f".{os.path.basename(target)}.",
-                                             suffix=".tmp")
+            with _locked({folder}, fcntl.LOCK_SH):
+                fd, temporary = tempfile.mkstemp(dir=folder, prefix=_temporary_prefix(target),
+                                                 suffix=TEMPORARY_SUFFIX)
+                fcntl.flock(fd, fcntl.LOCK_EX)
         except OSError as err:
             raise self._error(option, err) from None
         try:
             os.fchmod(fd, 0o666 & ~_umask())
-            with os.fdopen(fd, "w", encoding="utf-8") as out:
+            with os.fdopen(os.dup(fd), "w", encoding="utf-8") as out:
                 out.write(text)
                 out.flush()
                 os.fsync(out.fileno())
         except BaseException as err:
             os.unlink(temporary)
+            os.close(fd)
             if isinstance(err, OSError):
                 raise self._error(option, err) from None
             raise
-        return temporary
+        return temporary, fd
 
     def _put(self, option: str, target: str, temporary: str | None) -> None:
         try:
@@ -185,14 +201,68 @@ def _umask() -> int:
     return mask
 
 
+def _temporary_prefix(target: str) -> str:
+    """Temporaries of ``target`` are named ``.NAME.almostsure-RANDOM.tmp``."""
+    return f".{os.path.basename(target)}{TEMPORARY_TAG}"
+
+
+def _remove_stale(targets: Iterable[str]) -> None:
+    """Remove the temporaries of ``targets`` whose run was killed (SIGKILL, power loss)
+    before it could remove them.
+
+    A run holds an exclusive ``flock`` on each of its temporaries from the moment it creates
+    it (taken under a shared lock on the folder) until the temporary is renamed or removed;
+    the kernel drops the lock when the process dies, however it dies.  This runs under the
+    exclusive folder locks, so no run is between creating a temporary and locking it: a
+    temporary whose lock can be taken has no live writer.  Only regular files of this user
+    with the temporaries' names are looked at, and one is removed only if it is still the
+    file that was locked.
+    """
+    wanted: dict[str, set[str]] = {}
+    for target in targets:
+        wanted.setdefault(os.path.dirname(target), set()).add(_temporary_prefix(target))
+    for folder, prefixes in wanted.items():
+        try:
+            names = os.listdir(folder)
+        except OSError:
+            continue
+        for name in names:
+            if name.endswith(TEMPORARY_SUFFIX) and name.startswith(tuple(prefixes)):
+                _remove_if_abandoned(os.path.join(folder, name))
+
+
+def _remove_if_abandoned(path: str) -> None:
+    """Unlink the temporary ``path`` if no live process holds its lock."""
+    try:
+        fd = os.open(path, os.O_RDONLY | os.O_NOFOLLOW | os.O_NONBLOCK)
+    except OSError:
+        return
+    try:
+        status = os.fstat(fd)
+        if not stat.S_ISREG(status.st_mode) or status.st_uid != os.geteuid():
+            return
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:                     # its run is alive
+            return
+        now = os.lstat(path)
+        if (now.st_dev, now.st_ino) == (status.st_dev, status.st_ino):
+            os.unlink(path)
+    except OSError:
+        return
+    finally:
+        os.close(fd)
+
+
 @contextlib.contextmanager
-def _locked(folders: set[str]) -> Iterator[None]:
-    """An exclusive ``flock`` on every folder, taken in one order (no deadlock)."""
+def _locked(folders: set[str], operation: int = fcntl.LOCK_EX) -> Iterator[None]:
+    """A ``flock`` (exclusive by default) on every folder, taken in one order (no
+    deadlock)."""
     with contextlib.ExitStack() as stack:
         for folder in sorted(folders):
             fd = os.open(folder, os.O_RDONLY | os.O_DIRECTORY)
             stack.callback(os.close, fd)
-            fcntl.flock(fd, fcntl.LOCK_EX)
+            fcntl.flock(fd, operation)
         yield
 
 

@@ -4,7 +4,8 @@ Output paths are checked before any analysis (exit 2, one pinned line); outputs 
 place together or not at all; a NO answer or a limit stop removes an earlier run's outputs;
 a failing, interrupted or concurrent run leaves the complete previous set or the complete new
 one, and never changes an input (checksums before and after).  Exit statuses: 4 for an
-internal error (traceback saved to a file), 130 / 143 for Ctrl-C / SIGTERM.  Limit values are
+internal error (traceback saved to a file, and printed with ``--debug``), 130 / 143 for
+Ctrl-C / SIGTERM; the temporaries a SIGKILL leaves are removed by the next run.  Limit values are
 validated; reads are bounded; ``-`` is standard input.
 """
 
@@ -260,6 +261,74 @@ def test_the_commit_waits_for_the_folder_lock(tmp_path: Path) -> None:
     assert target.read_text(encoding="utf-8") == "new\n"
 
 
+def _hidden(folder: Path) -> list[str]:
+    return sorted(p.name for p in folder.iterdir() if p.name.startswith("."))
+
+
+KILLED_WHILE_RENAMING = """
+import os, signal, sys
+import frontend.cli as cli
+os.replace = lambda *paths: os.kill(os.getpid(), signal.SIGKILL)
+cli.main(sys.argv[1:])
+"""
+
+
+def test_a_killed_runs_temporaries_are_removed_by_the_next_run(previous: Path,
+                                                                 tmp_path: Path) -> None:
+    """SIGKILL cannot be caught: killed at its first rename, a run leaves its hidden
+    temporaries (controller and DOT: this model's answer has no shield) next to the complete
+    previous outputs; the next run that writes there removes them."""
+    other = tmp_path / "other.txt"
+    other.write_text(OTHER_YES, encoding="utf-8")
+    before = checksums(previous)
+    killed = subprocess.run([sys.executable, "-c", KILLED_WHILE_RENAMING, "check", str(other),
+                             "--quiet", *outputs(previous)], cwd=ROOT, capture_output=True,
+                            text=True, timeout=60)
+    assert killed.returncode == -signal.SIGKILL
+    left = _hidden(previous)
+    assert [name.split(".almostsure-")[0] for name in left] == [".c.dot", ".c.json"]
+    assert all(name.endswith(".tmp") for name in left)
+    assert {k: v for k, v in checksums(previous).items() if "/." not in k} == before
+    assert main(["check", str(other), "--quiet", *outputs(previous)]) == 0
+    assert sorted(p.name for p in previous.iterdir()) == ["c.dot", "c.json"]
+    assert json.loads((previous / "c.json").read_text(encoding="utf-8"))["model"] == "other"
+
+
+HOLDING_A_TEMPORARY = """
+import sys, time
+from frontend.outputs import OutputSet
+outputs = OutputSet({"--controller": sys.argv[1]}, {})
+print(outputs._staged("--controller", "in progress\\n")[0], flush=True)
+time.sleep(120)
+"""
+
+
+def test_a_live_runs_temporary_is_kept(tmp_path: Path) -> None:
+    """A run still writing holds the lock on its temporary: another run's clean-up keeps it;
+    once that run is killed, the next clean-up removes it.  Files that only look like
+    temporaries (other names, a symlink) are never touched."""
+    target = tmp_path / "c.json"
+    decoys = [tmp_path / ".c.json.tmp", tmp_path / "c.json.almostsure-x.tmp"]
+    for decoy in decoys:
+        decoy.write_text("mine\n", encoding="utf-8")
+    (tmp_path / ".c.json.almostsure-link.tmp").symlink_to(decoys[0])
+    holder = subprocess.Popen([sys.executable, "-c", HOLDING_A_TEMPORARY, str(target)],
+                              cwd=ROOT, stdout=subprocess.PIPE, text=True)
+    try:
+        temporary = Path(holder.stdout.readline().strip())
+        assert temporary.parent == tmp_path and temporary.read_text() == "in progress\n"
+        assert main(["check", str(YES), "--quiet", "--controller", str(target)]) == 0
+        assert temporary.exists()
+    finally:
+        holder.kill()
+        holder.wait(30)
+    assert main(["check", str(YES), "--quiet", "--controller", str(target)]) == 0
+    assert not temporary.exists()
+    assert sorted(p.name for p in tmp_path.iterdir()) == [
+        ".c.json.almostsure-link.tmp", ".c.json.tmp", "c.json", "c.json.almostsure-x.tmp"]
+    assert all(decoy.read_text(encoding="utf-8") == "mine\n" for decoy in decoys)
+
+
 # ---- real processes: signals and concurrency ------------------------------------------------
 
 
@@ -327,6 +396,32 @@ def test_an_internal_error_is_one_line_and_a_saved_traceback(
     assert "Traceback (most recent call last)" in trace.read_text(encoding="utf-8")
     trace.unlink()
     assert checksums(previous) == before
+
+
+def test_debug_prints_the_traceback_and_the_report_names_the_command(
+        monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]) -> None:
+    """``--debug`` (every subcommand): the one line, then the traceback on stderr; the saved
+    report starts with the command line, the working folder and the versions."""
+    def broken(*args: object, **options: object) -> None:
+        raise RuntimeError("boom")
+
+    monkeypatch.setattr(cli, "solve", broken)
+    monkeypatch.setattr(sys, "argv", ["almostsure", "check", str(YES), "--debug"])
+    assert main(["check", str(YES), "--quiet", "--debug"]) == 4
+    first, *trace = capsys.readouterr().err.splitlines()
+    head, saved = first.split("; traceback saved to ")
+    assert head == "almostsure: internal error: RuntimeError: boom"
+    assert trace[0] == "Traceback (most recent call last):"
+    assert trace[-1] == "RuntimeError: boom"
+    report = Path(saved).read_text(encoding="utf-8").splitlines()
+    Path(saved).unlink()
+    assert report[:2] == [f"command: almostsure check {YES} --debug",
+                          f"working folder: {os.getcwd()}"]
+    assert report[2].startswith("almostsure 0.1.0, Python 3.")
+    assert report[4:] == trace
+    for command in (["verify", str(YES), str(YES)], ["simulate", str(YES), str(YES)],
+                    ["translate", "F a"]):
+        assert cli._parser().parse_args([*command, "--debug"]).debug
 
 
 def test_out_of_memory_is_a_limit(monkeypatch: pytest.MonkeyPatch,
