@@ -7,6 +7,7 @@ need them skip when the folder is absent, and tests that need Spot skip without 
 
 from __future__ import annotations
 
+import time
 from pathlib import Path
 
 import pytest
@@ -290,6 +291,37 @@ def test_edge_rule_needs_all_colours_of_an_edge() -> None:
     assert tree.step(first, frozenset({1})) == (second, 0)
     assert tree.step(first, frozenset({0})) == (first, 1)
     assert tree.step(first, frozenset()) == (first, 1)
+
+
+def _rabin_on_two_edges(pairs: int) -> ELAutomaton:
+    """One state; on a every Inf colour of a Rabin condition with ``pairs`` pairs, on !a
+    every Fin colour (a HOA file of about 360 bytes for 10 pairs)."""
+    acc = OrAcc(tuple(AndAcc((Fin(2 * i), Inf(2 * i + 1))) for i in range(pairs)))
+    odd, even = frozenset(range(1, 2 * pairs, 2)), frozenset(range(0, 2 * pairs, 2))
+    return ELAutomaton.from_table(("a",), all_letters(("a",)),
+                                  [[(0, odd) if "a" in letter else (0, even)
+                                    for letter in all_letters(("a",))]], acc)
+
+
+def test_colours_on_the_same_edges_are_merged() -> None:
+    """Issue 17's slow corner: the Zielonka tree of 10 Rabin pairs has 10! leaves, but on two
+    edges the pairs' colours fall into two classes (every Inf colour, every Fin colour), so
+    the per-SCC tree has two colours and the automaton of FG a (one state, !a of priority 1,
+    a of priority 2) comes at once.  The single tree (no merging) agrees where it is small
+    enough to build."""
+    for pairs in (1, 2, 3, 4):
+        el = _rabin_on_two_edges(pairs)
+        assert_equivalent(to_parity(el), to_parity(el, per_scc=False), f"{pairs} pairs")
+    el = _rabin_on_two_edges(10)
+    began = time.perf_counter()
+    dpa = to_parity(el)
+    assert time.perf_counter() - began < 1
+    assert dpa.num_states == 1 and sorted(dpa.priorities()) == [1, 2]
+    for prefix, cycle, accepted in (([], [{"a"}], True), ([], [set()], False),
+                                    ([set()], [{"a"}, set()], False), ([set()], [{"a"}], True)):
+        u, v = [frozenset(x) for x in prefix], [frozenset(x) for x in cycle]
+        assert el.accepts_lasso(u, v) == accepted
+        assert accepts_lasso(dpa, u, v) == accepted
 
 
 def test_generalized_buchi_cycles_through_its_leaves() -> None:

@@ -33,7 +33,9 @@ acc(∅) = acc(L) (∅ ⊊ L would otherwise lie below a child).
 
 **Per-SCC trees** (the default): a run ends in one strongly connected component K of the EL
 automaton and sees infinitely often only colours on edges inside K, so each non-trivial SCC
-gets the tree of acc over the colours occurring inside it (often much smaller); edges between
+gets the tree of acc over the colours occurring inside it (often much smaller), with the
+colours that lie on exactly the same edges of K merged into one (:func:`_merge_equal_colours`);
+edges between
 SCCs are taken finitely often: they go to the leftmost leaf of the target's tree and get an
 arbitrary priority (the least priority used elsewhere).  ``per_scc=False`` gives the
 single-tree construction of LTL.md exactly.
@@ -51,7 +53,7 @@ is deterministic, complete over those letters and has only reachable states.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Callable, Iterable, Sequence
+from typing import Callable, Iterable, Mapping, Sequence
 
 from frontend.automata.emerson_lei import Acc, ELAutomaton, Letter, acc_colours, all_letters
 from frontend.automata.graph import strongly_connected_components
@@ -223,7 +225,10 @@ def to_parity(el: ELAutomaton, letters: Sequence[Letter] | None = None, *,
     graph = _explore(el, alphabet, relevant)
     component = strongly_connected_components(
         [[t for t, _ in row] for row in graph.rows])
-    trees = _trees(el, graph, component, per_scc)
+    merged: dict[int, Mapping[int, frozenset[int]]] = {}
+    if per_scc:
+        graph, merged = _merge_equal_colours(graph, component)
+    trees = _trees(el, graph, component, per_scc, merged)
     return _product(el, alphabet, graph, component, trees, per_scc)
 
 
@@ -287,8 +292,62 @@ def _explore(el: ELAutomaton, alphabet: tuple[Letter, ...], relevant: frozenset[
     return _Graph(states, rows)
 
 
-def _trees(el: ELAutomaton, graph: _Graph, component: list[int],
-           per_scc: bool) -> dict[int, ZielonkaTree | None]:
+@dataclass(frozen=True)
+class _MergedAcc:
+    """An acceptance condition over representative colours: each stands for the colours of
+    ``classes[representative]``, which lie on exactly the same edges of one SCC."""
+
+    acceptance: Acc
+    classes: Mapping[int, frozenset[int]]
+
+    def holds(self, colours: frozenset[int]) -> bool:
+        return self.acceptance.holds(frozenset().union(*(self.classes[c] for c in colours)))
+
+
+def _merge_equal_colours(graph: _Graph, component: list[int]
+                         ) -> tuple[_Graph, dict[int, Mapping[int, frozenset[int]]]]:
+    """Per SCC, the colours that lie on exactly the same edges inside it merged into one
+    (the least), and the classes of the SCCs where some were merged.
+
+    A run that ends in an SCC sees a colour infinitely often exactly when it takes one of the
+    colour's edges inside that SCC infinitely often, so colours with the same edges there are
+    seen infinitely often together and the condition cannot tell them apart: the tree over
+    the representatives, with acc(S) read as acc(union of their classes), gives the same
+    language.  Rabin and Streett conditions whose pairs share edges (a 10-pair condition on
+    two edges: 10! leaves) shrink to the number of distinct edge sets.
+    """
+    edges: dict[int, dict[int, list[tuple[int, int]]]] = {}
+    for v, row in enumerate(graph.rows):
+        if graph.is_sink(v):
+            continue
+        for k, (target, colours) in enumerate(row):
+            if component[target] == component[v]:
+                for colour in colours:
+                    edges.setdefault(component[v], {}).setdefault(colour, []).append((v, k))
+    representative: dict[int, dict[int, int]] = {}
+    classes: dict[int, Mapping[int, frozenset[int]]] = {}
+    for comp, where in edges.items():
+        groups: dict[tuple[tuple[int, int], ...], list[int]] = {}
+        for colour, places in where.items():
+            groups.setdefault(tuple(places), []).append(colour)
+        if len(groups) == len(where):
+            continue
+        representative[comp] = {c: min(group) for group in groups.values() for c in group}
+        classes[comp] = {min(group): frozenset(group) for group in groups.values()}
+    if not classes:
+        return graph, classes
+    rows = []
+    for v, row in enumerate(graph.rows):
+        new = representative.get(component[v]) if not graph.is_sink(v) else None
+        rows.append(row if new is None else [
+            (t, frozenset(new[c] for c in colours)) if component[t] == component[v]
+            else (t, colours) for t, colours in row])
+    return _Graph(graph.states, rows), classes
+
+
+def _trees(el: ELAutomaton, graph: _Graph, component: list[int], per_scc: bool,
+           merged: Mapping[int, Mapping[int, frozenset[int]]]
+           ) -> dict[int, ZielonkaTree | None]:
     """One tree per component (key: component number), or one for all (key -1); None for a
     component with no cycle, which needs no tree."""
     if not per_scc:
@@ -304,7 +363,9 @@ def _trees(el: ELAutomaton, graph: _Graph, component: list[int],
                 inside.setdefault(component[v], set()).update(colours)
     trees: dict[int, ZielonkaTree | None] = {}
     for comp, seen in inside.items():
-        trees[comp] = zielonka_tree(el.acceptance, seen)
+        acceptance = el.acceptance if comp not in merged else _MergedAcc(el.acceptance,
+                                                                         merged[comp])
+        trees[comp] = zielonka_tree(acceptance, seen)
     return trees
 
 
