@@ -13,13 +13,9 @@ standard output (an ``OSError`` without a file name: reading and writing files g
 from __future__ import annotations
 
 import argparse
-import importlib.metadata
 import os
-import platform
 import signal
 import sys
-import tempfile
-import traceback
 from collections.abc import Callable
 
 from .errors import InputError, printable
@@ -38,6 +34,22 @@ def add_debug_argument(parser: argparse.ArgumentParser) -> None:
 
 class Terminated(BaseException):
     """SIGTERM, raised in the main thread like KeyboardInterrupt (so clean-ups run)."""
+
+
+def entry() -> int:
+    """The ``almostsure`` command (the console script): Ctrl-C and SIGTERM while the command
+    starts up (importing the engines takes about a second) give the same one line and
+    status as later, instead of a traceback or a silent death."""
+    previous = signal.signal(signal.SIGTERM, _terminate)
+    try:
+        from .cli import main
+    except KeyboardInterrupt:
+        return _report("stopped", "interrupted", EXIT_INTERRUPTED)
+    except Terminated:
+        return _report("stopped", "terminated (SIGTERM)", EXIT_TERMINATED)
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+    return main()
 
 
 def run_command(command: Callable[[argparse.Namespace], int], args: argparse.Namespace,
@@ -88,6 +100,8 @@ def _report(kind: str, what: object, status: int) -> int:
 def _internal(err: BaseException, debug: bool = False) -> int:
     """One line naming the exception and the file its report was saved to (and, with
     ``debug``, the traceback after it)."""
+    import tempfile                         # here, as in _bug_report: a shorter start-up
+    import traceback
     trace = "".join(traceback.format_exception(err))
     text = _bug_report(trace)
     try:
@@ -111,6 +125,8 @@ def _internal(err: BaseException, debug: bool = False) -> int:
 def _bug_report(trace: str) -> str:
     """What a bug report needs: the command line, the working folder, the versions and the
     traceback."""
+    import importlib.metadata               # here: it costs the start-up 40 ms
+    import platform
     try:
         version = importlib.metadata.version("almostsure")
     except importlib.metadata.PackageNotFoundError:

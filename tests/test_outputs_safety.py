@@ -353,6 +353,29 @@ def test_a_signal_gives_one_line_and_keeps_the_previous_outputs(
     assert checksums(previous, tmp_path) == before
 
 
+COMMAND = Path(sys.executable).parent / "almostsure"
+
+
+@pytest.mark.skipif(not COMMAND.exists(), reason="the almostsure command is not installed")
+@pytest.mark.parametrize("delay", [0.2, 0.5, 1.0])
+@pytest.mark.parametrize("signum, status, line", [
+    (signal.SIGINT, 130, "almostsure: stopped: interrupted\n"),
+    (signal.SIGTERM, 143, "almostsure: stopped: terminated (SIGTERM)\n"),
+])
+def test_a_signal_during_the_start_up_is_the_same_one_line(
+        delay: float, signum: int, status: int, line: str, tmp_path: Path) -> None:
+    """The installed command, signalled while it imports the engines (about a second) or
+    just after: the line and status of a signal during the analysis, never a traceback."""
+    model = tmp_path / "blind.txt"
+    model.write_text(blind_model(30), encoding="utf-8")      # a run of minutes
+    process = subprocess.Popen([COMMAND, "check", str(model), "--quiet"], text=True,
+                               stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    time.sleep(delay)
+    process.send_signal(signum)
+    out, err = process.communicate(timeout=30)
+    assert (process.returncode, out, err) == (status, "", line)
+
+
 def test_concurrent_runs_end_with_one_complete_set(tmp_path: Path) -> None:
     """Two runs write the same outputs at once, twice: the folder always holds one
     run's controller and the same run's DOT, and nothing else."""
