@@ -136,6 +136,10 @@ def _parser() -> argparse.ArgumentParser:
     tr.add_argument("--stats", action="store_true",
                     help="print the formula as read and the automaton's size and priorities "
                          "instead of the automaton")
+    tr.add_argument("--max-states", type=positive_integer, metavar="N",
+                    help="stop cleanly (exit status 3) when our translator's product of "
+                         "monitors has more than N states")
+    add_limit_arguments(tr)
     for subcommand in sub.choices.values():
         add_debug_argument(subcommand)
     return parser
@@ -461,7 +465,9 @@ def _simulate(args: argparse.Namespace) -> int:
 def _translate(args: argparse.Namespace) -> int:
     formula = parse_ltl(args.formula)
     start = time.perf_counter()
-    automaton = (spot_translate(formula) if args.ltl_backend == "spot" else translate(formula))
+    with Limits(args.timeout, args.max_memory):
+        automaton = (spot_translate(formula) if args.ltl_backend == "spot"
+                     else translate(formula, max_states=args.max_states))
     seconds = time.perf_counter() - start
     if args.stats:
         print(f"formula:    {show(formula)}")

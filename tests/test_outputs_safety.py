@@ -513,6 +513,23 @@ def test_simulate_streams_a_long_trace(previous: Path) -> None:
     assert len(done.stdout.splitlines()) > 1000
 
 
+SIX_PAIRS = " & ".join(f'(G F "a{i}" | F G "b{i}")' for i in range(6))
+
+
+@pytest.mark.parametrize("limit, line", [
+    (["--max-states", "50"], "limit of 50 states (--max-states) reached by the LTL translation "
+                             "(51 states of the monitors' product)"),
+    (["--timeout", "1"], "time limit of 1 s reached"),
+])
+def test_translate_stops_at_a_limit(limit: list[str], line: str,
+                                    capsys: pytest.CaptureFixture[str]) -> None:
+    """Six Rabin-like conjuncts take our translator minutes: translate has the limits too."""
+    began = time.perf_counter()
+    assert main(["translate", SIX_PAIRS, "--stats", *limit]) == 3
+    assert time.perf_counter() - began < 3
+    assert capsys.readouterr() == ("", f"almostsure: stopped: {line}\n")
+
+
 # ---- unbounded and unusual inputs -------------------------------------------------------------
 
 

@@ -39,6 +39,7 @@ from frontend.automata.emerson_lei import (Acc, AndAcc, ELAutomaton, Fin, Inf, L
 from frontend.automata.graph import strongly_connected_components
 from frontend.automata.zielonka import to_parity
 from frontend.ir import Automaton
+from frontend.limits import check_states
 from frontend.ltl.master import MasterMonitor
 from frontend.ltl.monitors import Leaf, Monitor, Tree, decompose
 from frontend.ltl.nnf import AND, elementary_atoms, to_nnf
@@ -59,17 +60,20 @@ def atom_expressions(formula: Formula) -> dict[str, Expr]:
     return elementary_atoms(formula)
 
 
-def translate(formula: Formula, letters: Iterable[Letter] | None = None) -> Automaton:
+def translate(formula: Formula, letters: Iterable[Letter] | None = None, *,
+              max_states: int | None = None) -> Automaton:
     """A deterministic, complete, transition-based min-even parity automaton for ``formula``
     over ``letters`` (sets of AP names; names that are not :func:`atoms` of the formula are
     ignored), by default all letters over the atoms (in the order of
     :func:`frontend.automata.emerson_lei.all_letters`).  The automaton is built over exactly
-    these letters, in this order: ``step[q][i]`` reads ``letters[i]``."""
+    these letters, in this order: ``step[q][i]`` reads ``letters[i]``.  More than
+    ``max_states`` states of the monitors' product stop it with
+    :class:`~frontend.limits.StateLimitReached`."""
     aps = atoms(formula)
     alphabet = all_letters(aps) if letters is None else tuple(frozenset(x) for x in letters)
     own = tuple(dict.fromkeys(letter & frozenset(aps) for letter in alphabet))
     tree = decompose(to_nnf(formula), MasterMonitor)
-    product = simplify_colours(build_product(tree, own))
+    product = simplify_colours(build_product(tree, own, max_states))
     emerson_lei = ELAutomaton.from_table(aps, own, product.edges, product.condition,
                                          names=product.names)
     return _over(minimize(to_parity(emerson_lei, own)), alphabet)
@@ -180,9 +184,10 @@ def _colours(acc: Acc, kind: type) -> Iterable[int]:
             yield from _colours(part, kind)
 
 
-def build_product(tree: Tree, letters: Sequence[Letter]) -> Product:
+def build_product(tree: Tree, letters: Sequence[Letter],
+                  max_states: int | None = None) -> Product:
     """The reachable product of the leaf monitors of ``tree`` over ``letters`` (module
-    docstring), breadth first from the initial state."""
+    docstring), breadth first from the initial state; at most ``max_states`` states."""
     leaves = _Leaves(tree)
     views = [[letter & m.aps for letter in letters] for m in leaves.monitors]
     initial = _settle(leaves, tuple(m.initial() for m in leaves.monitors))
@@ -197,6 +202,8 @@ def build_product(tree: Tree, letters: Sequence[Letter]) -> Product:
             if successor not in index:
                 index[successor] = len(order)
                 order.append(successor)
+                check_states(len(order), max_states, "the LTL translation",
+                             f"{len(order)} states of the monitors' product")
             row.append((index[successor], colours))
         edges.append(tuple(row))
     return Product(tuple(edges), leaves.colours, leaves.condition,
