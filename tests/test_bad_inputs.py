@@ -420,6 +420,11 @@ GENERATED_TEXT: dict[str, str] = {
     + "] #\nSTATES: [{s;1;o;T}] #\n",
     "cassandra_long_line.pomdp": "discount: 0.9\nvalues: reward\nstates: "
     + " ".join(f"s{i}" for i in range(100_000)) + " s1\n",
+    "prism_16bit_counter.prism": _HEAD + "  x : [0..65535] init 0;\n  [a] x<65535 -> 0.5:(x'=x+1) "
+    "+ 0.5:(x'=x);\n  [a] x=65535 -> (o'=true);\nendmodule\nlabel \"goal\" = o;\n",
+    "prism_16bit_observable.prism": _HEAD.replace("observables o", "observables o, x")
+    + "  x : [0..65535] init 0;\n  [a] x<65535 -> 0.5:(x'=x+1) + 0.5:(x'=x);\n"
+    "  [a] x=65535 -> (o'=true);\nendmodule\nlabel \"goal\" = o;\n",
     "drn_long_line.drn": "@type: POMDP\n@model\nstate 0 {0} init "
     + " ".join(f"l{i}" for i in range(100_000)) + "\n\taction a\n\t\t0 : 0." + "3" * 100_000
     + "\n",
@@ -456,6 +461,12 @@ GENERATED: dict[str, Case] = {
     "cassandra_long_line.pomdp": Case(
         "{file}:3:688899: expected distinct state names, found 's1' again (first at line 3, "
         "column 12)"),
+    "prism_16bit_counter.prism": Case(
+        "limit of 1000 states (--max-states) reached by the model's reachable states (1001 found, "
+        "999 expanded) during parse; statistics so far: none", ("--max-states", "1000"), 3),
+    "prism_16bit_observable.prism": Case(
+        "limit of 1000 states (--max-states) reached by the model's reachable states (1001 found, "
+        "999 expanded) during parse; statistics so far: none", ("--max-states", "1000"), 3),
     "drn_long_line.drn": Case(
         '{file}:4:1: the probabilities of action a of state 0 sum to 0.333333, expected 1'),
 }

@@ -30,6 +30,7 @@ import frontend.textfile as textfile
 from frontend.cli import main
 from frontend.exits import Terminated
 from frontend.outputs import OutputSet
+from test_bad_inputs import GENERATED_TEXT
 from test_cli_outputs import blind_model
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -691,3 +692,44 @@ def test_the_files_of_the_standard_streams_are_refused(tmp_path: Path) -> None:
         2, f"almostsure: error: --dot: '{model}' is the standard input, expected a different "
            "file\n")
     assert model.read_bytes() == YES.read_bytes()
+
+
+# ---- the issue's slow corners -----------------------------------------------------------------
+
+RABIN_10 = ('HOA: v1\nStates: 1\nStart: 0\nAP: 1 "delivery"\nacc-name: Rabin 10\n'
+            "Acceptance: 20 " + " | ".join(f"(Fin({2 * i}) & Inf({2 * i + 1}))" for i in range(10))
+            + "\n--BODY--\nState: 0\n[0] 0 {" + " ".join(map(str, range(1, 20, 2)))
+            + "}\n[!0] 0 {" + " ".join(map(str, range(0, 20, 2))) + "}\n--END--\n")
+
+
+def test_a_hoa_automaton_with_10_rabin_pairs_is_answered_at_once(tmp_path: Path) -> None:
+    """About 380 bytes; its Zielonka tree over 20 colours has 10! leaves (over 30 s and
+    690 MB before the colours on the same edges were merged)."""
+    hoa = tmp_path / "rabin.hoa"
+    hoa.write_text(RABIN_10, encoding="utf-8")
+    began = time.perf_counter()
+    done = run("check", str(SHUTTLE), "--hoa", str(hoa), "--json", "--timeout", "20")
+    assert time.perf_counter() - began < 10     # start-up included, on a busy machine
+    assert (done.returncode, done.stderr) == (1, "")
+    assert json.loads(done.stdout)["verdict"] is False   # "delivery" cannot hold for ever
+
+
+@pytest.mark.parametrize("model, engine, limit, line", [
+    ("prism_16bit_observable.prism", "symbolic", ["--timeout", "2"],
+     "time limit of 2 s reached during parse; statistics so far: none"),
+    ("prism_16bit_counter.prism", "symbolic", ["--timeout", "2"],
+     "time limit of 2 s reached during parse; statistics so far: none"),
+    ("prism_16bit_counter.prism", "explicit", ["--max-memory", "300"],
+     "memory limit of 300 MB reached during product; statistics so far: states 65537, "
+     "reduced_states 65538"),
+])
+def test_a_16_bit_range_stops_at_the_limit(model: str, engine: str, limit: list[str],
+                                           line: str, tmp_path: Path) -> None:
+    """A 16-bit variable: the explicit engine lists 65536 supports of growing size, the BDD
+    engine encodes 65536 observations or layers one by one; the limits stop both."""
+    path = tmp_path / model
+    path.write_text(GENERATED_TEXT[model], encoding="utf-8")
+    began = time.perf_counter()
+    done = run("check", str(path), "--prop", GOAL, "--engine", engine, "--quiet", *limit)
+    assert time.perf_counter() - began < 15     # start-up included, on a busy machine
+    assert (done.returncode, done.stdout, done.stderr) == (3, "", f"almostsure: stopped: {line}\n")
