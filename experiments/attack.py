@@ -4,7 +4,8 @@
 
 Generates the cases of :func:`cases` (output paths, stale outputs, signals, concurrent runs,
 limit values, unbounded inputs, numbers, text and encodings, random mutations of the bundled
-models, and the slow corners of the issue), runs each in a fresh ``python -m frontend.cli`` in
+models, and the slow corners of the issue; signals while the installed command starts up, and
+runs SIGKILLed while writing, then run again), runs each in a fresh ``python -m frontend.cli`` in
 a folder of its own with a wall-clock cap (a *hang* past it) and an address-space cap, and
 classifies the result: an answer (0/1), a clean error (2, one line ``almostsure: error:``), a
 limit stop (3, one line ``almostsure: stopped:``), a signal stop (130/143), an internal error
@@ -47,6 +48,7 @@ SHUTTLE = ROOT / "models" / "prism" / "shuttle.prism"
 HOA = 'HOA: v1\nStates: 1\nStart: 0\nAP: 1 "delivery"\nAcceptance: 1 Inf(0)\n--BODY--\n' \
       'State: 0\n[t] 0 {0}\n--END--\n'
 PROPS = 'Pmax=? [ F "delivery" ]\n'
+SIX_PAIRS = " & ".join(f'(G F "a{i}" | F G "b{i}")' for i in range(6))
 DRN = ("@type: POMDP\n@model\nstate 0 {0} init\n\taction a\n\t\t0 : 0.5\n\t\t1 : 0.5\n"
        "state 1 {1} goal\n\taction a\n\t\t1 : 1\n")
 CASSANDRA = ("discount: 0.9\nvalues: reward\nstates: 2\nactions: 1\nobservations: 2\n"
@@ -76,6 +78,8 @@ class Run:
     stdout_to: str | None = None          # a file instead of a pipe (e.g. /dev/full)
     partner: list[str] | None = None      # a concurrent run on the same outputs
     files: dict[str, bytes] = field(default_factory=dict)   # extra inputs, in in/
+    installed: bool = False               # the installed ``almostsure`` command (its entry point)
+    killed_first: str | None = None       # first the same run SIGKILLed at this call (KILL_AT)
 
 
 @dataclass(frozen=True)
@@ -95,6 +99,7 @@ class Result:
     problems: list[str]
     stderr: str
     argv: list[str]
+    note: str = ""
 
 
 # ---- the cases --------------------------------------------------------------------------------
@@ -107,8 +112,9 @@ def outputs(folder: str = "{out}", names: dict[str, str] = OUTPUTS) -> list[str]
 def cases(seed: int) -> list[Case]:
     rng = random.Random(seed)
     found: list[Case] = []
-    for make in (output_cases, stale_cases, signal_cases, concurrent_cases, limit_value_cases,
-                 unbounded_cases, number_cases, text_cases, mutation_cases, slow_cases):
+    for make in (output_cases, stale_cases, signal_cases, startup_signal_cases, killed_cases,
+                 concurrent_cases, limit_value_cases, unbounded_cases, number_cases, text_cases,
+                 mutation_cases, slow_cases):
         found += make(rng)
     return found
 
@@ -170,6 +176,53 @@ def signal_cases(rng: random.Random) -> list[Case]:
                                   tuple(OUTPUTS.values()), fifo=BLIND.encode(),
                                   signal_after=(delay, signum),
                                   expect=frozenset({status}))))
+    return found
+
+
+def startup_signal_cases(rng: random.Random) -> list[Case]:
+    """Ctrl-C and SIGTERM to the installed command from 0.1 s on: while it imports the
+    engines (about a second) or once it runs."""
+    found = []
+    for signum, status in ((signal.SIGINT, 130), (signal.SIGTERM, 143)):
+        for _ in range(5):
+            delay = round(rng.uniform(0.1, 1.5), 2)
+            found.append(Case("start-up signals", f"{signal.Signals(signum).name} {delay} s "
+                              "after the start", Run(
+                                  ["check", "{in}/blind.txt", *outputs(), "--quiet"],
+                                  tuple(OUTPUTS.values()), signal_after=(delay, signum),
+                                  installed=True, expect=frozenset({status}))))
+    return found
+
+
+KILL_AT = {"the first temporary's fsync": ("fsync", 1),
+           "the second temporary's fsync": ("fsync", 2), "the first rename": ("replace", 1)}
+KILLED = """
+import os, signal, sys
+import frontend.cli as cli
+call, count = sys.argv.pop(1), int(sys.argv.pop(1))
+real, calls = getattr(os, call), []
+def killing(*args):
+    calls.append(args)
+    if len(calls) == count:
+        os.kill(os.getpid(), signal.SIGKILL)
+    return real(*args)
+setattr(os, call, killing)
+sys.exit(cli.main(sys.argv[1:]))
+"""
+
+
+def killed_cases(rng: random.Random) -> list[Case]:
+    """A run SIGKILLed while it writes its outputs (which no program can clean up after),
+    then the same run again: the second must remove the first's temporaries and leave one
+    complete set."""
+    found = []
+    for where in KILL_AT:
+        for model, status in (("model.txt", 0), ("no.txt", 1), ("other.txt", 0)):
+            if model == "no.txt" and where == "the second temporary's fsync":
+                continue                  # a NO answer writes one output, the shield
+            found.append(Case("killed", f"SIGKILL at {where}, {model} run again", Run(
+                ["check", f"{{in}}/{model}", *outputs(), "--quiet"], tuple(OUTPUTS.values()),
+                killed_first=where, expect=frozenset({status}))))
     return found
 
 
@@ -236,6 +289,12 @@ def unbounded_cases(rng: random.Random) -> list[Case]:
         Case("unbounded", "simulate --runs 10^9 --steps 50 --timeout 3 --max-memory 200", Run(
             ["simulate", "{in}/model.txt", "{in}/c.json", "--steps", "50", "--runs",
              "1000000000", "--timeout", "3", "--max-memory", "200"], expect=three)),
+        Case("unbounded", "translate 6 Rabin-like conjuncts --timeout 3", Run(
+            ["translate", SIX_PAIRS, "--stats", "--timeout", "3"], expect=three)),
+        Case("unbounded", "translate 6 Rabin-like conjuncts --max-memory 150", Run(
+            ["translate", SIX_PAIRS, "--stats", "--max-memory", "150"], expect=three)),
+        Case("unbounded", "translate 6 Rabin-like conjuncts --max-states 50", Run(
+            ["translate", SIX_PAIRS, "--stats", "--max-states", "50"], expect=three)),
         Case("unbounded", "blind model --timeout 2", Run(
             ["check", "{in}/blind.txt", "--timeout", "2", "--quiet"], expect=three)),
         Case("unbounded", "blind model --max-memory 200", Run(
@@ -376,22 +435,31 @@ def mutation_cases(rng: random.Random) -> list[Case]:
 
 
 def slow_cases(rng: random.Random) -> list[Case]:
-    """The issue's slow corners, under --timeout 20 --max-memory 1500."""
+    """The issue's slow corners, under --timeout 20 --max-memory 1500, and the 16-bit ranges
+    under tighter limits for both engines: a counter to 65535 in one observation (supports
+    of every size) and the same counter observable (65536 observations)."""
     limits = ["--timeout", "20", "--max-memory", "1500", "--quiet"]
     wide = _prism(guard="true").replace("o : bool init false;",
                                         "o : bool init false;\n  x : [0..65535] init 0;")
-    rabin = HOA.replace("Acceptance: 1 Inf(0)", "acc-name: Rabin 10\nAcceptance: 20 " + " | ".join(
-        f"(Fin({2 * i}) & Inf({2 * i + 1}))" for i in range(10)))
-    return [
-        Case("slow corners", "16-bit range, explicit", Run(
+    counter = ("pomdp\nobservables o endobservables\nmodule m\n  o : bool init false;\n"
+               "  x : [0..65535] init 0;\n  [a] x<65535 -> 0.5:(x'=x+1) + 0.5:(x'=x);\n"
+               "  [a] x=65535 -> (o'=true);\nendmodule\n")
+    observed = counter.replace("observables o", "observables o, x")
+    pairs = " | ".join(f"(Fin({2 * i}) & Inf({2 * i + 1}))" for i in range(10))
+    rabin = (f'HOA: v1\nStates: 1\nStart: 0\nAP: 1 "delivery"\nacc-name: Rabin 10\n'
+             f"Acceptance: 20 {pairs}\n--BODY--\nState: 0\n[0] 0 {{"
+             + " ".join(map(str, range(1, 20, 2))) + "}\n[!0] 0 {"
+             + " ".join(map(str, range(0, 20, 2))) + "}\n--END--\n")
+    found = [
+        Case("slow corners", "16-bit range never used, explicit", Run(
             ["check", "{in}/w.prism", "--prop", "Pmax=? [ F o ]", *limits],
             files={"w.prism": wide.encode()})),
-        Case("slow corners", "16-bit range, symbolic", Run(
+        Case("slow corners", "16-bit range never used, symbolic", Run(
             ["check", "{in}/w.prism", "--prop", "Pmax=? [ F o ]", "--engine", "symbolic",
              *limits], files={"w.prism": wide.encode()})),
-        Case("slow corners", "HOA with 10 Rabin pairs", Run(
+        Case("slow corners", "HOA with 10 Rabin pairs on two edges", Run(
             ["check", "{in}/shuttle.prism", "--hoa", "{in}/r.hoa", *limits],
-            files={"r.hoa": rabin.encode()})),
+            files={"r.hoa": rabin.encode()}, expect=frozenset({1}))),
         Case("slow corners", "Cassandra header with a huge count", Run(
             ["check", "{in}/h.pomdp", "--target", "1", *limits], files={"h.pomdp": (
                 b"discount: 0.9\nvalues: reward\nstates: 999999\nactions: 999\n"
@@ -401,6 +469,14 @@ def slow_cases(rng: random.Random) -> list[Case]:
             files={"p.props": b"Pmax=? [ F " + b"(" * 10**5 + b'"delivery"' + b")" * 10**5
                    + b" ]\n"})),
     ]
+    for name, text in (("16-bit counter", counter), ("16-bit counter observed", observed)):
+        for engine in ("explicit", "symbolic"):
+            for limit in (["--timeout", "5"], ["--max-memory", "300"], limits[:4]):
+                found.append(Case("slow corners", f"{name}, {engine}, {' '.join(limit)}", Run(
+                    ["check", "{in}/x.prism", "--prop", "Pmax=? [ F o ]", "--engine", engine,
+                     *limit, "--quiet"], files={"x.prism": text.encode()},
+                    expect=frozenset({0, 3}))))
+    return found
 
 
 BLIND = ""
@@ -446,6 +522,14 @@ def execute(case: Case, template: Path, work: Path) -> Result:
     argv = [part.replace("{in}", str(inputs)).replace("{out}", str(out)) for part in run.argv]
     env = dict(os.environ, PYTHONHASHSEED="0", **run.env)
     command = [sys.executable, "-m", "frontend.cli"]
+    killed = None
+    if run.killed_first is not None:
+        call, count = KILL_AT[run.killed_first]
+        done = subprocess.run([sys.executable, "-c", KILLED, call, str(count), *argv], cwd=ROOT,
+                              env=env, capture_output=True, timeout=WALL_CAP_S)
+        killed = (done.returncode, len(list(out.glob(".*.tmp"))))
+    if run.installed:
+        command = [str(Path(sys.executable).parent / "almostsure")]
     stdout = open(run.stdout_to, "wb") if run.stdout_to else subprocess.PIPE
     began = time.perf_counter()
     procs = [subprocess.Popen([*command, *argv], cwd=ROOT, env=env, stdout=stdout,
@@ -459,6 +543,10 @@ def execute(case: Case, template: Path, work: Path) -> Result:
     for proc in procs:
         _cap(proc.pid)
     feeder = _feed(inputs / "fifo", run, procs[0]) if run.fifo is not None else None
+    if run.fifo is None and run.signal_after is not None:
+        feeder = threading.Thread(target=_signal, args=(procs[0], *run.signal_after),
+                                  daemon=True)
+        feeder.start()
     if run.stdin is not None:
         threading.Thread(target=_write_stdin, args=(procs[0], run.stdin), daemon=True).start()
     reader = _Drain(procs[0].stdout) if stdout is subprocess.PIPE else None
@@ -484,9 +572,12 @@ def execute(case: Case, template: Path, work: Path) -> Result:
     problems = _damage(run, statuses, inputs, out, before_in, before_out, folder)
     if run.expect is not None and not hung and not set(statuses) <= run.expect:
         problems.append(f"status {statuses}, expected {sorted(run.expect)}")
+    if killed is not None and killed[0] != -signal.SIGKILL:
+        problems.append(f"the run to kill ended with status {killed[0]}")
     (inputs / "ro").chmod(0o755)
     shutil.rmtree(folder, ignore_errors=True)
-    return Result(case, outcome, status, wall, peak_mb, problems, stderr, argv)
+    note = "" if killed is None else f"temporaries left by the kill: {killed[1]}"
+    return Result(case, outcome, status, wall, peak_mb, problems, stderr, argv, note)
 
 
 def _cap(pid: int) -> None:
@@ -523,6 +614,12 @@ def _feed(fifo: Path, run: Run, proc: subprocess.Popen) -> threading.Thread:
     thread = threading.Thread(target=feed, daemon=True)
     thread.start()
     return thread
+
+
+def _signal(proc: subprocess.Popen, delay: float, signum: int) -> None:
+    time.sleep(delay)
+    if proc.poll() is None:
+        proc.send_signal(signum)
 
 
 def _write_stdin(proc: subprocess.Popen, data: bytes) -> None:
@@ -716,11 +813,13 @@ def report(results: list[Result], seconds: float, startup_s: float, seed: int) -
         problems = sum(1 for r in rows if r.problems)
         lines.append(f"| {kind} | {len(rows)} | " + " | ".join(map(str, cells))
                      + f" | {problems} |" + (f" ({other} other)" if other else ""))
-    lines += ["", "## Limits", "", "| case | status | wall s | peak MB |", "|---|---:|---:|---:|"]
+    lines += ["", "## Limits", "", "| case | status | wall s | peak MB | note |",
+              "|---|---:|---:|---:|---|"]
     for r in results:
-        if r.case.kind in ("unbounded", "slow corners", "stale"):
+        if r.case.kind in ("unbounded", "slow corners", "stale", "killed"):
+            note = r.note or (_last_line(r.stderr)[:90] if r.status == 3 else "")
             lines.append(f"| {r.case.kind}: {r.case.name} | {r.status} | {r.wall_s:.1f} | "
-                         f"{r.peak_mb:.0f} |")
+                         f"{r.peak_mb:.0f} | {note.replace('|', '/')} |")
     bad = [r for r in results if r.problems or r.outcome in ("traceback", "hang",
                                                               "internal error")]
     lines += ["", "## Cases with a problem", ""]

@@ -576,9 +576,14 @@ def test_standard_input_is_a_model() -> None:
     assert done.stdout.splitlines()[0] == "model:      learn the world once, then exploit (-)"
 
 
-def test_standard_input_is_a_properties_file_or_a_controller(previous: Path) -> None:
+def test_standard_input_is_a_properties_file_an_automaton_or_a_controller(
+        previous: Path) -> None:
     done = run("check", str(SHUTTLE), "--props", "-", "--quiet",
                input='Pmax=? [ F "delivery" ]\n')
+    assert done.returncode == 0 and "verdict:    YES" in done.stdout
+    done = run("check", str(SHUTTLE), "--hoa", "-", "--quiet", input=(
+        'HOA: v1\nStates: 1\nStart: 0\nAP: 1 "delivery"\nAcceptance: 1 Inf(0)\n--BODY--\n'
+        "State: 0\n[0] 0 {0}\n[!0] 0\n--END--\n"))
     assert done.returncode == 0 and "verdict:    YES" in done.stdout
     done = run("verify", str(YES), "-", input=(previous / "c.json").read_text(encoding="utf-8"))
     assert done.returncode == 0 and done.stdout.startswith("controller accepted")
