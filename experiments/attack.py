@@ -15,7 +15,8 @@ be unchanged (SHA-256), no temporary may be left, and the outputs must be the ea
 (failures, signals), none of the named ones (limit stops) or one consistent new set (answers):
 anything else is a *damaged* folder.  A run with ``--timeout T`` must end within T + 2 s past
 the start-up (the median wall time of a trivial run), one with ``--max-memory M`` within
-1.1 M of peak resident memory.  Writes ``results/NAME.md`` (default ``attack``).
+1.1 M of peak resident memory.  Writes ``results/NAME.md`` (default ``attack``), keeping the
+hand-written section "Issue 17 checklist" of the file it replaces.
 """
 
 from __future__ import annotations
@@ -471,7 +472,8 @@ def slow_cases(rng: random.Random) -> list[Case]:
     ]
     for name, text in (("16-bit counter", counter), ("16-bit counter observed", observed)):
         for engine in ("explicit", "symbolic"):
-            for limit in (["--timeout", "5"], ["--max-memory", "300"], limits[:4]):
+            for limit in (["--timeout", "5"], ["--max-memory", "300", "--timeout", "40"],
+                          limits[:4]):
                 found.append(Case("slow corners", f"{name}, {engine}, {' '.join(limit)}", Run(
                     ["check", "{in}/x.prism", "--prop", "Pmax=? [ F o ]", "--engine", engine,
                      *limit, "--quiet"], files={"x.prism": text.encode()},
@@ -835,6 +837,20 @@ def _last_line(text: str) -> str:
     return (lines[-1][:200] if lines else "").replace("`", "'")
 
 
+KEPT_SECTION = "## Issue 17 checklist"
+
+
+def kept_sections(path: Path) -> str:
+    """The hand-written part of an earlier results file (from :data:`KEPT_SECTION` on), which
+    a new run keeps after its tables."""
+    try:
+        earlier = path.read_text(encoding="utf-8")
+    except OSError:
+        return ""
+    at = earlier.find("\n" + KEPT_SECTION)
+    return earlier[at:] if at >= 0 else ""
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--seed", type=int, default=17)
@@ -852,7 +868,9 @@ def main(argv: list[str] | None = None) -> int:
         for result in results:
             result.problems += limits_missed(result, startup_s)
         text = report(results, time.perf_counter() - began, startup_s, args.seed)
-    (HERE / "results" / f"{args.output}.md").write_text(text, encoding="utf-8")
+    target = HERE / "results" / f"{args.output}.md"
+    text += kept_sections(target)
+    target.write_text(text, encoding="utf-8")
     print(text)
     return 0
 
