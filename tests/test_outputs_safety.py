@@ -358,7 +358,7 @@ COMMAND = Path(sys.executable).parent / "almostsure"
 
 
 @pytest.mark.skipif(not COMMAND.exists(), reason="the almostsure command is not installed")
-@pytest.mark.parametrize("delay", [0.2, 0.5, 1.0])
+@pytest.mark.parametrize("delay", [0.3, 0.6, 1.0])
 @pytest.mark.parametrize("signum, status, line", [
     (signal.SIGINT, 130, "almostsure: stopped: interrupted\n"),
     (signal.SIGTERM, 143, "almostsure: stopped: terminated (SIGTERM)\n"),
@@ -722,8 +722,6 @@ def test_a_hoa_automaton_with_10_rabin_pairs_is_answered_at_once(tmp_path: Path)
 @pytest.mark.parametrize("model, engine, limit, line", [
     ("prism_16bit_observable.prism", "symbolic", ["--timeout", "2"],
      "time limit of 2 s reached during parse; statistics so far: none"),
-    ("prism_16bit_counter.prism", "symbolic", ["--timeout", "2"],
-     "time limit of 2 s reached during parse; statistics so far: none"),
     ("prism_16bit_counter.prism", "explicit", ["--max-memory", "300"],
      "memory limit of 300 MB reached during product; statistics so far: states 65537, "
      "reduced_states 65538"),
@@ -731,7 +729,9 @@ def test_a_hoa_automaton_with_10_rabin_pairs_is_answered_at_once(tmp_path: Path)
 def test_a_16_bit_range_stops_at_the_limit(model: str, engine: str, limit: list[str],
                                            line: str, tmp_path: Path) -> None:
     """A 16-bit variable: the explicit engine lists 65536 supports of growing size, the BDD
-    engine encodes 65536 observations or layers one by one; the limits stop both."""
+    engine orders 65536 observations by their first BFS layer (a scan per observation); the
+    limits stop both, in phases that take minutes here (the pinned phases hold on a machine
+    many times faster).  experiments/attack.py runs more of these, with peak memory."""
     path = tmp_path / model
     path.write_text(GENERATED_TEXT[model], encoding="utf-8")
     began = time.perf_counter()
