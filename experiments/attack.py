@@ -274,6 +274,9 @@ def unbounded_cases(rng: random.Random) -> list[Case]:
             ["verify", "{in}/model.txt", "/dev/zero", "--max-memory", "100"], expect=three)),
         Case("unbounded", "FIFO without a writer --timeout 1", Run(
             ["check", "{in}/fifo", "--timeout", "1", "--quiet"], expect=three)),
+        Case("unbounded", "--props FIFO without a writer --timeout 1", Run(
+            ["check", "{in}/shuttle.prism", "--props", "{in}/fifo", "--timeout", "1",
+             "--quiet"], expect=three)),
         Case("unbounded", "verify FIFO --timeout 1", Run(
             ["verify", "{in}/fifo", "{in}/c.json", "--timeout", "1"], expect=three)),
         Case("unbounded", "simulate FIFO --timeout 1", Run(

@@ -154,7 +154,8 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 def _check(args: argparse.Namespace) -> int:
     outputs = command_files(args)          # bad paths are refused before anything is read
-    runs = properties_to_check(args)
+    with Limits(args.timeout, args.max_memory):     # a properties file may be a FIFO
+        runs = properties_to_check(args)
     if runs is not None:
         return check_each(runs, _check, args.json, (InputError, NotApplicable))
     start = time.perf_counter()

@@ -4,10 +4,10 @@
 by a limit (or out of memory), 4 internal error, 130 interrupted (Ctrl-C), 143 terminated
 (SIGTERM).  An internal error is one line naming the exception and the file its report was
 saved to (the command line, the versions and the traceback, ready for a bug report); with
-``--debug`` (:func:`add_debug_argument`) the traceback is also printed on standard error.  Standard output and standard
-error never fail on a character they cannot encode (it is written as an escape), and a full
-standard output (an ``OSError`` without a file name: reading and writing files give
-:class:`InputError`) is a one-line error.
+``--debug`` (:func:`add_debug_argument`) the traceback is also printed on standard error.
+Standard output and standard error never fail on a character they cannot encode (it is
+written as an escape), and a full standard output (an ``OSError`` without a file name:
+reading and writing files give :class:`InputError`) is a one-line error.
 """
 
 from __future__ import annotations

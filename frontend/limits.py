@@ -3,9 +3,11 @@ with a message.
 
 The time limit is a SIGALRM timer.  The memory and node limits are a watchdog thread that
 polls the resident set size and the live BDD nodes every 5 ms (reading /dev/zero grows the
-process by about 15 MB in 20 ms) and signals the main thread
-(SIGUSR1, SIGUSR2) when one exceeds its limit; raising there, rather than letting an allocation fail under RLIMIT_AS, leaves enough
-memory to unwind and report.  Either way :class:`LimitReached` is raised in the main thread.
+process by about 15 MB in 20 ms) and signals the main thread (SIGUSR1, SIGUSR2) when one
+exceeds its limit; raising there, rather than letting an allocation fail under RLIMIT_AS,
+leaves enough memory to unwind and report.  Input files also check the memory limit after
+every chunk they read (``textfile.BETWEEN_CHUNKS``), which does not depend on the watchdog
+being scheduled in time.  Either way :class:`LimitReached` is raised in the main thread.
 ``--max-states`` is checked by the explicit builders themselves (:func:`check_states`).
 :func:`add_limit_arguments` and :func:`positive_integer` read the limits' values: positive,
 finite, ASCII digits only.
@@ -23,6 +25,7 @@ from collections.abc import Callable
 from types import TracebackType
 from typing import Any
 
+from . import textfile
 from .textfile import quote
 
 POLL_SECONDS = 0.005
@@ -115,6 +118,7 @@ class Limits:
             signal.setitimer(signal.ITIMER_REAL, self.timeout)
         if self.max_memory_mb is not None:
             signal.signal(signal.SIGUSR1, self._raise(f"memory limit of {self.max_memory_mb} MB"))
+            textfile.BETWEEN_CHUNKS.append(self._check_memory)
         if self.max_nodes is not None:
             signal.signal(signal.SIGUSR2, self._raise(f"limit of {self.max_nodes} BDD nodes"))
         if self.max_memory_mb is not None or self.max_nodes is not None:
@@ -129,6 +133,13 @@ class Limits:
         self._stop.set()
         if self._watchdog is not None:
             self._watchdog.join()
+        if self._check_memory in textfile.BETWEEN_CHUNKS:
+            textfile.BETWEEN_CHUNKS.remove(self._check_memory)
+
+    def _check_memory(self) -> None:
+        """The memory limit now, in the main thread (between the chunks of a read)."""
+        if self.max_memory_mb is not None and resident_mb() > self.max_memory_mb:
+            raise LimitReached(f"memory limit of {self.max_memory_mb} MB reached")
 
     @staticmethod
     def _raise(limit: str) -> Any:

@@ -10,7 +10,7 @@ from __future__ import annotations
 import codecs
 import os
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 from .errors import InputError, line_column
 
@@ -19,6 +19,11 @@ CHUNK_BYTES = 2**20
 MAX_INPUT_BYTES = 64 * 2**20
 """The largest input file (64 MB; the largest model of the suites is under 5 MB)."""
 
+
+BETWEEN_CHUNKS: list[Callable[[], None]] = []
+"""Checks run after every chunk read: :class:`frontend.limits.Limits` puts its memory check
+here, so that a read stops at ``--max-memory`` without waiting for the watchdog (which a busy
+machine may run too late while chunks of ``/dev/zero`` arrive)."""
 
 _STDIN_TEXT: list[str] = []
 """Standard input, once read: a later read of ``-`` in the same process (the properties file
@@ -55,6 +60,8 @@ def _read(path: str | os.PathLike) -> str:
                                      "expected a smaller input file", file)
                 chunks.append(chunk)
                 parts.append(_decoded(decoder, chunk, chunks, file))
+                for check in BETWEEN_CHUNKS:
+                    check()
             parts.append(_decoded(decoder, b"", chunks, file, final=True))
     except OSError as err:
         raise InputError(f"cannot read file: {err.strerror}", file) from None

@@ -26,9 +26,11 @@ from pathlib import Path
 import pytest
 
 import frontend.cli as cli
+import frontend.limits as limits
 import frontend.textfile as textfile
 from frontend.cli import main
 from frontend.exits import Terminated
+from frontend.limits import LimitReached, Limits
 from frontend.outputs import OutputSet
 from test_bad_inputs import GENERATED_TEXT
 from test_cli_outputs import blind_model
@@ -269,6 +271,7 @@ def _hidden(folder: Path) -> list[str]:
 KILLED_WHILE_RENAMING = """
 import os, signal, sys
 import frontend.cli as cli
+import frontend.limits as limits
 os.replace = lambda *paths: os.kill(os.getpid(), signal.SIGKILL)
 cli.main(sys.argv[1:])
 """
@@ -549,6 +552,28 @@ def test_an_endless_file_stops_at_the_memory_limit() -> None:
     assert (done.returncode, done.stderr) == (
         3, "almostsure: stopped: memory limit of 80 MB reached during parse; statistics so "
            "far: none\n")
+
+
+def test_a_read_checks_the_memory_limit_between_chunks(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Without waiting for the watchdog (here: never scheduled), the read stops at the first
+    chunk past the limit."""
+    monkeypatch.setattr(limits, "POLL_SECONDS", 3600)
+    monkeypatch.setattr(limits, "resident_mb", lambda: 1000.0)
+    with pytest.raises(LimitReached) as stop, Limits(None, 100):
+        textfile.read_text("/dev/zero")
+    assert str(stop.value) == "memory limit of 100 MB reached"
+    assert textfile.BETWEEN_CHUNKS == []
+
+
+def test_a_fifo_properties_file_stops_at_the_timeout(tmp_path: Path) -> None:
+    """The properties file is read before the first property's run: under the limits too
+    (it waited for ever)."""
+    fifo = tmp_path / "fifo.props"
+    os.mkfifo(fifo)
+    began = time.perf_counter()
+    done = run("check", str(SHUTTLE), "--props", str(fifo), "--timeout", "1", "--quiet")
+    assert time.perf_counter() - began < 20     # start-up included, on a busy machine
+    assert (done.returncode, done.stderr) == (3, "almostsure: stopped: time limit of 1 s reached\n")
 
 
 def test_random_bytes_are_an_encoding_error_at_once(tmp_path: Path,
