@@ -6,8 +6,8 @@ polls the resident set size and the live BDD nodes every 5 ms (reading /dev/zero
 process by about 15 MB in 20 ms) and signals the main thread (SIGUSR1, SIGUSR2) when one
 exceeds its limit; raising there, rather than letting an allocation fail under RLIMIT_AS,
 leaves enough memory to unwind and report.  Input files also check the memory limit after
-every chunk they read (``textfile.BETWEEN_CHUNKS``), which does not depend on the watchdog
-being scheduled in time.  Either way :class:`LimitReached` is raised in the main thread.
+every chunk they read (``textfile.BETWEEN_CHUNKS``), and the explicit builders every 256 new
+states (:func:`check_states`), which does not depend on the watchdog being scheduled in time.  Either way :class:`LimitReached` is raised in the main thread.
 ``--max-states`` is checked by the explicit builders themselves (:func:`check_states`).
 :func:`add_limit_arguments` and :func:`positive_integer` read the limits' values: positive,
 finite, ASCII digits only.
@@ -44,12 +44,24 @@ class StateLimitReached(LimitReached):
     """The explicit engine created more states than ``--max-states`` allows."""
 
 
+MEMORY_CHECK_EVERY = 256
+""":func:`check_states` checks the memory limit itself once in this many calls."""
+_state_calls = [0]
+
+
 def check_states(count: int, limit: int | None, what: str, statistics: str) -> None:
     """Stop with :class:`StateLimitReached` when ``count`` states of ``what`` (e.g. "the
-    belief-observation product") exceed ``limit``; None means no limit."""
+    belief-observation product") exceed ``limit``; None means no limit.  The builders call
+    this for every new state, so once in :data:`MEMORY_CHECK_EVERY` calls it also checks the
+    memory limit in the main thread (``textfile.BETWEEN_CHUNKS``): a builder that allocates
+    fast on a busy machine does not outrun the watchdog."""
     if limit is not None and count > limit:
         raise StateLimitReached(f"limit of {limit} states (--max-states) reached by {what} "
                                 f"({statistics})")
+    _state_calls[0] += 1
+    if _state_calls[0] % MEMORY_CHECK_EVERY == 0:
+        for check in textfile.BETWEEN_CHUNKS:
+            check()
 
 
 def add_limit_arguments(parser: argparse.ArgumentParser) -> None:

@@ -21,9 +21,10 @@ MAX_INPUT_BYTES = 64 * 2**20
 
 
 BETWEEN_CHUNKS: list[Callable[[], None]] = []
-"""Checks run after every chunk read: :class:`frontend.limits.Limits` puts its memory check
-here, so that a read stops at ``--max-memory`` without waiting for the watchdog (which a busy
-machine may run too late while chunks of ``/dev/zero`` arrive)."""
+"""Checks run after every chunk read (and by ``frontend.limits.check_states`` in the
+builders): :class:`frontend.limits.Limits` puts its memory check here, so that a read stops
+at ``--max-memory`` without waiting for the watchdog (which a busy machine may run too late
+while chunks of ``/dev/zero`` arrive)."""
 
 _STDIN_TEXT: list[str] = []
 """Standard input, once read: a later read of ``-`` in the same process (the properties file
