@@ -199,7 +199,7 @@ KILL_AT = {"the first temporary's fsync": ("fsync", 1),
            "the second temporary's fsync": ("fsync", 2), "the first rename": ("replace", 1)}
 KILLED = """
 import os, signal, sys
-import frontend.cli as cli
+import almostsure.cli as cli
 call, count = sys.argv.pop(1), int(sys.argv.pop(1))
 real, calls = getattr(os, call), []
 def killing(*args):
@@ -526,7 +526,7 @@ def execute(case: Case, template: Path, work: Path) -> Result:
     before_in, before_out = checksums(inputs), checksums(out)
     argv = [part.replace("{in}", str(inputs)).replace("{out}", str(out)) for part in run.argv]
     env = dict(os.environ, PYTHONHASHSEED="0", **run.env)
-    command = [sys.executable, "-m", "frontend.cli"]
+    command = [sys.executable, "-m", "almostsure"]
     killed = None
     if run.killed_first is not None:
         call, count = KILL_AT[run.killed_first]
@@ -766,7 +766,7 @@ def make_template(work: Path) -> Path:
     (inputs / "bad.txt").write_text("NAME: [x] #\nFOO: [] #\n", encoding="utf-8")
     (inputs / "goal.props").write_text(PROPS, encoding="utf-8")
     (inputs / "goal.hoa").write_text(HOA, encoding="utf-8")
-    done = subprocess.run([sys.executable, "-m", "frontend.cli", "check", str(YES), "--quiet",
+    done = subprocess.run([sys.executable, "-m", "almostsure", "check", str(YES), "--quiet",
                            "--controller", str(inputs / "c.json")], cwd=ROOT, capture_output=True,
                           text=True)
     assert done.returncode == 0, done.stderr
