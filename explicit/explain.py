@@ -4,15 +4,18 @@
   belief-observation product, the actions in Allow(<Y, R>, Z*): playing only those keeps the
   almost-sure guarantee (the permissive shield of Junges, Jansen and Seshia, CAV 2021), and,
   after each action and observation, the guesses R' that keep it.
-* :func:`why_not` explains a NO: the initial belief is outside Z*, and a shortest
-  action/observation sequence leads to a belief from which no continuation wins: one outside
-  W_safe (every play risks a guessed-recurrent state reaching a bad one) or one lost in the
-  first outer round of the fixpoint (some hidden state cannot reach the target at all).
+* :func:`explain_no` explains a NO in the model's own terms: a shortest sequence of enabled
+  actions and observations of the model from its initial belief to a belief from which
+  nothing wins, because it holds a state from which *no path at all* satisfies the objective
+  (:func:`sure_losses`); the sink of disabled actions is never used.  A belief support B is
+  lost as soon as one of its states is: the state has positive probability, and no
+  continuation from it wins.  It reads only the parity POMDP, so both engines use it.
 """
 
 from __future__ import annotations
 
 from collections import deque
+from collections.abc import Sequence
 from typing import Any
 
 from frontend.ir import ExplicitPomdp
@@ -53,56 +56,164 @@ def shield(g: ExplicitPomdp, gh: BeliefObservationPomdp, region: Region) -> dict
     return {"format": "almostsure-shield/1", "model": g.name, "entries": entries}
 
 
-def _root_cause(gh: BeliefObservationPomdp, region: Region, o: int) -> str | None:
-    """Why observation o can never win, if it is a root cause (see the module docstring).
+EXPLAIN_BELIEFS = 200_000
+"""The search for a lost belief looks at most at this many beliefs."""
 
-    An observation outside Z* that never left it in an outer round was never inside: it is
-    outside W_safe.
+
+def _edges(g: ExplicitPomdp, sink: int | None) -> list[set[int]]:
+    """s -> t when t is in Succ(s, a) for an action a enabled in s (the sink left out)."""
+    return [set().union(*(row for row in g.successors[s] if sink not in row)) - {sink}
+            if s != sink else set() for s in range(g.num_states)]
+
+
+def _sccs(nodes: set[int], edges: list[set[int]]) -> list[set[int]]:
+    """The strongly connected components of the graph ``edges`` restricted to ``nodes``
+    that hold a cycle (two states or more, or a self-loop); Tarjan's algorithm, iterative."""
+    index: dict[int, int] = {}
+    low: dict[int, int] = {}
+    stack: list[int] = []
+    on_stack: set[int] = set()
+    found = []
+    for root in sorted(nodes):
+        if root in index:
+            continue
+        work = [(root, iter(sorted(edges[root] & nodes)))]
+        index[root] = low[root] = len(index)
+        stack.append(root)
+        on_stack.add(root)
+        while work:
+            v, successors = work[-1]
+            for w in successors:
+                if w not in index:
+                    index[w] = low[w] = len(index)
+                    stack.append(w)
+                    on_stack.add(w)
+                    work.append((w, iter(sorted(edges[w] & nodes))))
+                    break
+                if w in on_stack:
+                    low[v] = min(low[v], index[w])
+            else:
+                work.pop()
+                if work:
+                    low[work[-1][0]] = min(low[work[-1][0]], low[v])
+                if low[v] == index[v]:
+                    component = set()
+                    while True:
+                        w = stack.pop()
+                        on_stack.discard(w)
+                        component.add(w)
+                        if w == v:
+                            break
+                    if len(component) > 1 or v in edges[v]:
+                        found.append(component)
+    return found
+
+
+def sure_losses(g: ExplicitPomdp, sink: int | None = None) -> frozenset[int]:
+    """The states from which no infinite path over enabled actions satisfies the min-even
+    parity objective of g (and the sink).
+
+    A path wins iff it reaches a cycle whose least priority is even, that is, for some even
+    k, a cycle among the states of priority >= k through a state of priority k; the states
+    that can reach such a cycle are the others.
     """
-    if not gh.moves[o]:
-        return "a state guessed recurrent can reach a bad state (inconsistent guess)"
-    if not region.inside[o] and region.lost_in[o] == 0:
-        return "every action risks a state guessed recurrent reaching a bad state"
-    if region.lost_in[o] == 1:
-        target = ("the priority-0 states" if gh.keys[o].kind == "support" else
-                  "a set of states that can recur while winning")
-        return f"some hidden state can never reach {target}, whatever the controller does"
-    return None
-
-
-def why_not(g: ExplicitPomdp, gh: BeliefObservationPomdp, region: Region) -> list[str]:
-    """Lines explaining why the initial observation is outside Z* (breadth-first search)."""
-    parent: dict[int, tuple[int, int]] = {gh.initial: (-1, -1)}
-    queue = deque([gh.initial])
-    found = None
+    edges = _edges(g, sink)
+    good: set[int] = set()
+    for k in sorted({p for p in g.priority if p % 2 == 0}):
+        above = {s for s in range(g.num_states) if g.priority[s] >= k and s != sink}
+        for component in _sccs(above, edges):
+            if any(g.priority[s] == k for s in component):
+                good |= component
+    back: list[list[int]] = [[] for _ in range(g.num_states)]
+    for s, targets in enumerate(edges):
+        for t in targets:
+            back[t].append(s)
+    alive, queue = set(good), deque(good)
     while queue:
-        o = queue.popleft()
-        if not region.inside[o] and _root_cause(gh, region, o):
-            found = o
+        t = queue.popleft()
+        for s in back[t]:
+            if s not in alive:
+                alive.add(s)
+                queue.append(s)
+    return frozenset(range(g.num_states)) - alive
+
+
+def _names_of(names: Sequence[str], belief: int) -> list[str]:
+    """The names of the states of ``belief``, each once, in state order."""
+    return list(dict.fromkeys(names[s] for s in range(belief.bit_length()) if belief >> s & 1))
+
+
+def explain_no(g: ExplicitPomdp, objective: str, sink: int | None = None,
+               names: Sequence[str] | None = None,
+               max_beliefs: int = EXPLAIN_BELIEFS) -> dict[str, Any]:
+    """Why no controller satisfies ``objective`` (the user's words for g's priorities) with
+    probability 1: the explanation of a NO as a JSON object.
+
+    Breadth first over belief supports B of g from {s0}: an action is tried only where it is
+    enabled in every state of B (it never leads to ``sink``), and each observation z of its
+    successors gives Upd(B, a, z).  The first B that holds a state of :func:`sure_losses` is
+    reported: ``steps`` (action, observation) from the initial belief, ``belief`` (its states),
+    ``lost_states`` (those of its states from which no continuation wins) and ``text`` (the report's
+    lines).  When no such belief is reachable (or more than ``max_beliefs`` were looked at)
+    ``steps`` is empty, ``belief`` is the initial one and ``lost_states`` empty: the loss is
+    one of probabilities and of what the controller cannot observe.  ``names`` name the
+    states in the output (default g's; for a product with an automaton, the model's states).
+    """
+    names = g.states if names is None else names
+    lost = sure_losses(g, sink)
+    lost_mask = sum(1 << s for s in lost)
+    classes: dict[int, int] = {}
+    for s, z in enumerate(g.observation):
+        classes[z] = classes.get(z, 0) | 1 << s
+    start = 1 << g.initial
+    parent: dict[int, tuple[int, int, int] | None] = {start: None}
+    queue = deque([start])
+    found = None
+    while queue and len(parent) <= max_beliefs:
+        belief = queue.popleft()
+        if belief & lost_mask:
+            found = belief
             break
-        for m in gh.moves[o]:
-            for t in gh.move_targets[m]:
-                if t not in parent:
-                    parent[t] = (o, m)
-                    queue.append(t)
-    initial = f"the initial belief {set_name(gh.base.names, gh.mask[gh.initial])} is losing"
+        states = [s for s in range(belief.bit_length()) if belief >> s & 1]
+        for a in range(len(g.actions)):
+            if any(sink in g.successors[s][a] for s in states):
+                continue                    # not enabled in some state of the belief
+            after = 0
+            for s in states:
+                for t in g.successors[s][a]:
+                    after |= 1 << t
+            for z in sorted({g.observation[t] for t in range(after.bit_length())
+                             if after >> t & 1}):
+                nxt = after & classes[z]
+                if nxt not in parent:
+                    parent[nxt] = (belief, a, z)
+                    queue.append(nxt)
+    initial = _names_of(names, start)
     if found is None:
-        return [initial]
-    if found == gh.initial:
-        return [f"{initial}: {_root_cause(gh, region, found)}"]
+        return {"steps": [], "belief": initial, "lost_states": [], "text": [
+            f"the initial belief {_braces(initial)} is losing, and no belief reachable by "
+            f"enabled actions holds a state from which every path misses {objective}: "
+            "the loss comes from probabilities and from what the controller cannot observe "
+            "(the initial belief is outside the winning region of the belief product)"]}
     steps = []
-    o = found
-    while parent[o][0] >= 0:
-        prev, m = parent[o]
-        if gh.move_rel[m] == IDENTITY:
-            if gh.keys[o].kind == "act" and gh.keys[prev].kind != "init" and gh.keys[o].guess:
-                steps.append(f"guess {set_name(gh.base.names, gh.keys[o].guess)}")
-        else:
-            steps.append(f"{g.actions[gh.move_rel[m]]} -> {_observation_name(g, gh, o)}")
-        o = prev
-    key = gh.keys[found]
-    belief = set_name(gh.base.names, key.support)
-    if key.kind == "act":
-        belief += f" with guess {set_name(gh.base.names, key.guess)}"
-    sequence = ", ".join(reversed(steps))
-    return [initial, f"after {sequence}: belief {belief}: {_root_cause(gh, region, found)}"]
+    belief = found
+    while parent[belief] is not None:
+        belief, a, z = parent[belief]
+        steps.append({"action": g.actions[a], "observation": g.observations[z]})
+    steps.reverse()
+    belief_names = _names_of(names, found)
+    losing = _names_of(names, found & lost_mask)
+    cause = (f"no continuation from {_braces(losing)} satisfies {objective}" if len(losing) > 1
+             else f"no continuation from {losing[0]} satisfies {objective}")
+    text = [f"the initial belief {_braces(initial)} is losing"]
+    if steps:
+        sequence = ", ".join(f"{step['action']} -> {step['observation']}" for step in steps)
+        text.append(f"after {sequence}: the belief is {_braces(belief_names)}, and {cause}")
+    else:
+        text[0] += f": {cause}"
+    return {"steps": steps, "belief": belief_names, "lost_states": losing, "text": text}
+
+
+def _braces(names: Sequence[str]) -> str:
+    """'{x=1, y=2; x=3, y=1}': a set of states named by valuations (``;`` between states)."""
+    return "{" + "; ".join(names) + "}"

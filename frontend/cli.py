@@ -22,7 +22,7 @@ from collections.abc import Sequence
 from typing import Any
 
 from explicit.check import check_controller
-from explicit.explain import shield, why_not
+from explicit.explain import explain_no, shield
 from explicit.simulate import simulate, witnessed
 from explicit.methods import METHODS, NotApplicable
 from explicit.solver import Solution, solve
@@ -42,11 +42,14 @@ from .controller_json import controller_text, read_controller, read_json_object
 from .errors import InputError
 from .exits import (EXIT_ERROR, EXIT_INTERNAL, EXIT_LIMIT, EXIT_NOT_WINNING, EXIT_WINNING,
                     run_command)
-from .limits import LimitReached, Limits, add_limit_arguments, peak_resident_mb, positive_integer
+from .limits import (LimitReached, Limits, StateLimitReached, add_limit_arguments,
+                     peak_resident_mb, positive_integer)
 from .outputs import OutputSet, command_files
 from .loading import PRISM_SUFFIXES, Loaded, add_model_arguments, load_model
 from .loading_symbolic import SymbolicLoaded, load_symbolic
 from .progress import ProgressDisplay
+from .report import (explanation_lines, method_line, objective_words, sizes_line,
+                     verdict_reason)
 from .automata.hoa import write_hoa
 from .ltl.translate import translate
 from .props import parse_ltl, show
@@ -162,6 +165,9 @@ def _check(args: argparse.Namespace) -> int:
             parse_time = time.perf_counter() - start
             solution = _solve(loaded, args, display)
             checked, check_message, check_time = _check_witness(loaded, solution, args, display)
+            t0 = time.perf_counter()
+            explanation = _explanation(loaded, args, solution, display)
+            explain_time = time.perf_counter() - t0
     except LimitReached as err:
         outputs.commit({})                  # no earlier run's file passes for this run's
         print(f"almostsure: stopped: {err} during {display.phase}; statistics so far: "
@@ -170,12 +176,15 @@ def _check(args: argparse.Namespace) -> int:
     if checked is False:
         return EXIT_INTERNAL
     times = {"parse": parse_time, **solution.times, "check": check_time}
+    if not solution.verdict:
+        times["explain"] = explain_time
     times["total"] = time.perf_counter() - start
     _write_outputs(args, loaded, solution, outputs)
     if args.json:
-        print(json.dumps(result_object(loaded, args, solution, checked, times), indent=1))
+        print(json.dumps(result_object(loaded, args, solution, checked, times, explanation),
+                         indent=1))
     else:
-        print(_report(loaded, args.file, solution, check_message, times, args))
+        print(_report(loaded, args.file, solution, check_message, times, args, explanation))
     return EXIT_WINNING if solution.verdict else EXIT_NOT_WINNING
 
 
@@ -269,6 +278,49 @@ def _check_witness(loaded: Loaded | SymbolicLoaded, solution: Solution,
     return result.ok, "; ".join([*messages, result.message]), time.perf_counter() - t0
 
 
+EXPLAIN_STATES = 100_000
+"""The BDD engine's NO is explained on the model built state by state, up to this many
+states (and ``--max-states``)."""
+
+
+def _explanation(loaded: Loaded | SymbolicLoaded, args: argparse.Namespace,
+                 solution: Solution, display: ProgressDisplay
+                 ) -> tuple[dict[str, Any] | None, str | None]:
+    """The explanation of a NO (``explicit.explain.explain_no``) on the parity POMDP built
+    state by state (for a model on BDDs, built again, bounded by EXPLAIN_STATES), or None and
+    why it was not computed; (None, None) on YES."""
+    if solution.verdict:
+        return None, None
+    display.update("explain", solution.stats)
+    if not isinstance(loaded, Loaded):
+        bound = min(args.max_states or EXPLAIN_STATES, EXPLAIN_STATES)
+        try:
+            loaded = load_model(argparse.Namespace(**dict(vars(args), max_states=bound)))
+        except StateLimitReached:
+            return None, (f"the model has more than {bound} states; the explanation is "
+                          "computed state by state")
+    g = loaded.pomdp
+    names = ([name.split(" | ", 1)[0] for name in g.states]     # product state: "s | q"
+             if "automaton_states" in loaded.info else None)
+    return explain_no(g, objective_words(loaded.describe), sink_index(loaded), names), None
+
+
+def sink_index(loaded: Loaded) -> int | None:
+    """The losing sink that ``with_priorities`` added for disabled actions, if any (the last
+    state of the parity POMDP)."""
+    model = loaded.model
+    if model is None or loaded.pomdp.num_states == model.num_states:
+        return None
+    return model.num_states
+
+
+def has_sink(loaded: Loaded | SymbolicLoaded) -> bool:
+    """Did the objective add the losing sink (either engine)?"""
+    if isinstance(loaded, Loaded):
+        return sink_index(loaded) is not None
+    return "sink" in loaded.pomdp.state
+
+
 CHECK_LISTED_STATES = 100_000
 """With a certificate, the listed controller is also given to the product-chain checker
 (which builds the model state by state) up to this many model states."""
@@ -303,7 +355,9 @@ SYMBOLIC_KEYS = ("layout", "bdd_backend", "bdd_vars", "bdd_peak_nodes", "bdd_fin
 
 
 def result_object(loaded: Loaded, args: argparse.Namespace, solution: Solution,
-                  checked: bool | None, times: dict[str, float]) -> dict[str, Any]:
+                  checked: bool | None, times: dict[str, float],
+                  explanation: tuple[dict[str, Any] | None, str | None] = (None, None)
+                  ) -> dict[str, Any]:
     """The ``--json`` object; its keys are documented in the README."""
     stats = solution.stats
     result = {
@@ -312,7 +366,11 @@ def result_object(loaded: Loaded, args: argparse.Namespace, solution: Solution,
         "engine": args.engine,
         "method": solution.method,
         "verdict": solution.verdict,
-        "states": stats["states"],
+        "why": verdict_reason(solution.verdict, objective_words(loaded.describe)),
+        "explanation": explanation[0],
+        "states": loaded.info.get("states", stats["states"]),
+        "sink": has_sink(loaded),
+        "parity_states": stats["states"],
         "reduced_states": stats["reduced_states"],
         "supports": stats.get("supports"),
         "max_support": stats.get("max_support"),
@@ -324,6 +382,8 @@ def result_object(loaded: Loaded, args: argparse.Namespace, solution: Solution,
         "times_s": {phase: round(t, 6) for phase, t in times.items()},
         "peak_rss_mb": round(peak_resident_mb(), 1),
     }
+    if explanation[1] is not None:
+        result["explanation_missing"] = explanation[1]
     if args.engine == "symbolic":
         result.update({key: stats[key] for key in SYMBOLIC_KEYS})
         for key in ("antichain", "antichain_given_up"):
@@ -334,23 +394,19 @@ def result_object(loaded: Loaded, args: argparse.Namespace, solution: Solution,
 
 
 def _report(loaded: Loaded, file: str, solution: Solution, check_message: str,
-            times: dict[str, float], args: argparse.Namespace) -> str:
+            times: dict[str, float], args: argparse.Namespace,
+            explanation: tuple[dict[str, Any] | None, str | None] = (None, None)) -> str:
     stats = solution.stats
     verdict = ("YES: a finite-memory controller wins almost surely" if solution.verdict
                else "NO: no finite-memory controller wins almost surely")
-    sizes = (f"{stats['states']} states, {stats['reduced_states']} after the reduction, "
-             f"{stats['supports']} belief supports (largest {stats['max_support']}), "
-             f"{stats['product_states']} product states")
-    if "antichain" in stats:
-        work = stats["antichain"]
-        sizes = (f"{stats['states']} states; supports not listed: {work['antichain_elements']} "
-                 f"maximal winning supports, {work['blocks']} blocks, "
-                 f"{work['outer_rounds']} outer rounds")
+    info = dict(loaded.info, sink=has_sink(loaded))
+    info.setdefault("states", stats["states"])
     lines = [f"model:      {loaded.name or file} ({file})"]
     lines += [f"{key + ':':11} {value}" for key, value in loaded.describe]
     lines += [f"verdict:    {verdict}",
-              f"why:        {solution.reason} [{solution.method}]",
-              f"sizes:      {sizes}"]
+              f"why:        {verdict_reason(solution.verdict, objective_words(loaded.describe))}",
+              f"method:     {method_line(solution.method, solution.reason)}",
+              f"sizes:      {sizes_line(info, stats)}"]
     if args.engine == "symbolic":
         lines.append(f"bdd:        {stats['layout']} layout on {stats['bdd_backend']}, "
                      f"{stats['bdd_vars']} variables, peak {stats['bdd_peak_nodes']} live "
@@ -364,9 +420,7 @@ def _report(loaded: Loaded, file: str, solution: Solution, check_message: str,
                      f"reachable, not listed); {check_message}")
     if getattr(solution, "certificate", None) is not None and args.certificate:
         lines.append(f"certificate: written to {args.certificate}")
-    elif getattr(solution, "product", None) is not None:
-        lines += [f"why not:    {line}" for line in
-                  why_not(loaded.pomdp, solution.product, solution.region)]
+    lines += [f"why not:    {line}" for line in explanation_lines(*explanation)]
     lines.append("time:       " + ", ".join(f"{phase} {t:.3f}s" for phase, t in times.items()))
     return "\n".join(lines)
 

@@ -154,7 +154,8 @@ def _load_prism(args: argparse.Namespace) -> Loaded:
     built = build_explicit(program, constants, fix_deadlocks=not args.no_fix_deadlocks,
                            disabled_to_sink=args.disabled_to_sink, max_states=args.max_states)
     print_warnings(built.warnings, printed_warnings(args))
-    info = {"choices": built.stats["choices"], "observations": built.stats["observations"]}
+    info = {"states": built.model.num_states, "choices": built.stats["choices"],
+            "observations": built.stats["observations"]}
     return _objective(built.model, args, info, built.constants, model_formulas(program))
 
 
@@ -180,8 +181,9 @@ def _objective(model: ExplicitModel, args: argparse.Namespace, info: dict[str, A
     sat = lambda expr: states_satisfying(model, expand(expr), constants, prop.file)  # noqa: E731
     objective = classify(prop, sat)
     if objective is None:
-        return _ltl_objective(model, prop.path, args.ltl_backend, prop.file, info, constants,
-                              expand)
+        loaded = _ltl_objective(model, prop.path, args.ltl_backend, prop.file, info, constants,
+                                expand)
+        return replace(loaded, describe=(("property", prop.text),) + loaded.describe)
     loaded = _with_objective(model, objective, prop.text, dict(info, **reading))
     return replace(loaded, describe=loaded.describe + tuple(reading.items()))
 
@@ -340,11 +342,12 @@ def _refuse_prism_options(args: argparse.Namespace, only: str) -> None:
 
 
 def _model_sizes(model: ExplicitModel) -> dict[str, Any]:
-    return {"choices": model.num_choices, "observations": len(set(model.observation))}
+    return {"states": model.num_states, "choices": model.num_choices,
+            "observations": len(set(model.observation))}
 
 
 def _sizes(pomdp: ExplicitPomdp) -> dict[str, Any]:
-    return {"choices": pomdp.num_states * len(pomdp.actions),
+    return {"states": pomdp.num_states, "choices": pomdp.num_states * len(pomdp.actions),
             "observations": len(set(pomdp.observation))}
 
 

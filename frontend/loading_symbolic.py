@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import argparse
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 from explicit.objective import PRIORITY_EXPECTED, classify
@@ -75,7 +75,8 @@ def load_symbolic(args: argparse.Namespace) -> SymbolicLoaded:
                          reordering=getattr(args, "reorder", False),
                          max_nodes=getattr(args, "max_nodes", None))
     print_warnings(model.warnings, printed_warnings(args))
-    info = {"choices": _choices(model), "observations": len(model.observations)}
+    info = {"states": model.count(model.states), "choices": _choices(model),
+            "observations": len(model.observations)}
     if args.parity is not None:
         priority = _priorities(model, expand(option_expression(args.parity, "--parity")))
         return SymbolicLoaded(with_priorities(model, priority), model.name,
@@ -87,7 +88,8 @@ def load_symbolic(args: argparse.Namespace) -> SymbolicLoaded:
         return _hoa(model, args.hoa, info)
     objective = classify(prop, lambda expr: StateSet(model.evaluate(expand(expr))))
     if objective is None:
-        return _ltl(model, prop.path, args.ltl_backend, info, expand)
+        loaded = _ltl(model, prop.path, args.ltl_backend, info, expand)
+        return replace(loaded, describe=(("property", prop.text),) + loaded.describe)
     false = model.enc.bdd.false
     pomdp = apply_objective(model, objective.kind, StateSet.bdd_of(objective.target, false),
                             StateSet.bdd_of(objective.avoid, false))
