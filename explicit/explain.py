@@ -191,10 +191,9 @@ def explain_no(g: ExplicitPomdp, objective: str, sink: int | None = None,
     initial = _names_of(names, start)
     if found is None:
         return {"steps": [], "belief": initial, "lost_states": [], "text": [
-            f"the initial belief {_braces(initial)} is losing, and no belief reachable by "
-            f"enabled actions holds a state from which every path misses {objective}: "
-            "the loss comes from probabilities and from what the controller cannot observe "
-            "(the initial belief is outside the winning region of the belief product)"]}
+            f"the initial belief {_braces(initial)} is losing; no belief reachable by enabled "
+            f"actions holds a state from which every continuation misses {objective}, so the "
+            "loss comes from chance and from what the controller cannot observe"]}
     steps = []
     belief = found
     while parent[belief] is not None:

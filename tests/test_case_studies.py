@@ -283,8 +283,10 @@ def test_verdict_agrees_with_the_authors_file(name: str, k: int, external_models
     ours = _check_json(capsys, str(PRISM / f"{name}.prism"), "--props", str(PRISM / props),
                        "--property", OBJECTIVES[k - 1])
     theirs = _check_json(capsys, str(external_models / "pps-icra15" / pps(k)))
-    assert theirs["states"] == PAPER_STATES[name][k - 1]
-    assert ours["states"] == OUR_STATES[name][k - 1]
+    assert theirs["states"] == theirs["parity_states"] == PAPER_STATES[name][k - 1]
+    # the paper counts the POMDP solved: our model times the automaton (plus the losing sink)
+    assert ours["parity_states"] == OUR_STATES[name][k - 1]
+    assert ours["states"] == ours.get("model_states", ours["states"]) < ours["parity_states"]
     assert ours["verdict"] == theirs["verdict"] == VERDICTS[name][k - 1]
     for result in (ours, theirs):
         assert result["controller_checked"] is (True if result["verdict"] else None)
@@ -320,8 +322,8 @@ def test_direct_verdict_and_sizes_agree(name: str, external_models: Path,
     const = [f"--const={','.join(f'{k}={v}' for k, v in constants.items())}"] if constants else []
     ours = _check_json(capsys, str(PRISM / prism), *const, "--parity", parity)
     theirs = _check_json(capsys, str(external_models / "pps-icra15" / pps))
-    for result in (ours, theirs):
-        assert (result["states"], result["reduced_states"]) == (size, reduced)
+    for result in (ours, theirs):   # the paper's |S|: the POMDP solved (sink included)
+        assert (result["parity_states"], result["reduced_states"]) == (size, reduced)
         assert result["verdict"] is verdict
         assert result["controller_checked"] is (True if verdict else None)
 
@@ -368,7 +370,7 @@ def test_larger_shuttle_verdict_and_sizes_agree(name: str, external_models: Path
     verdict = PPS_VERDICTS[pps]
     ours = _check_json(capsys, str(PRISM / prism), "--parity", SHUTTLE_PARITY)
     theirs = _check_json(capsys, str(external_models / "pps-icra15" / pps))
-    for result in (ours, theirs):
-        assert (result["states"], result["reduced_states"]) == (size, reduced)
+    for result in (ours, theirs):   # the paper's |S|: the POMDP solved (sink included)
+        assert (result["parity_states"], result["reduced_states"]) == (size, reduced)
         assert result["verdict"] is verdict is True
         assert result["controller_checked"] is True

@@ -23,9 +23,13 @@ def test_yes_text_report_and_controller_file(tmp_path: Path, capsys) -> None:
     lines = capsys.readouterr().out.splitlines()
     assert lines[0] == f"model:      learn the world once, then exploit ({YES_MODEL})"
     assert lines[1] == "verdict:    YES: a finite-memory controller wins almost surely"
-    assert lines[3] == ("sizes:      7 states, 15 after the reduction, 12 belief supports "
-                        "(largest 2), 27 product states")
-    assert lines[4] == (f"controller: 16 nodes, written to {out}; controller accepted: "
+    assert lines[2] == ("why:        a finite-memory controller satisfies the parity objective "
+                        "of the file with probability 1")
+    assert lines[3] == ("method:     reduction to coBuchi and belief-observation product "
+                        "(ALGORITHM.md 3-7)")
+    assert lines[4] == ("sizes:      7 states, 14 choices, 4 observations, 15 after the "
+                        "reduction, 12 belief supports (largest 2), 27 product states")
+    assert lines[5] == (f"controller: 16 nodes, written to {out}; controller accepted: "
                         "17 reachable configurations, 2 bottom SCCs, all with even minimum "
                         "priority")
     controller = read_controller(out)

@@ -50,9 +50,10 @@ def test_prism_reach_with_constants(corridor: Path, capsys) -> None:
                          'Pmax=? [ F "exit" ]')
     assert code == EXIT_WINNING
     assert {k: result[k] for k in ("verdict", "objective", "states", "choices",
-                                   "observations", "controller_checked")} == {
-        "verdict": True, "objective": "reach", "states": 10, "choices": 17,
-        "observations": 5, "controller_checked": True}
+                                   "observations", "sink", "parity_states",
+                                   "controller_checked")} == {
+        "verdict": True, "objective": "reach", "states": 9, "choices": 17,
+        "observations": 5, "sink": True, "parity_states": 10, "controller_checked": True}
 
 
 def test_prism_missing_constant(corridor: Path, capsys) -> None:

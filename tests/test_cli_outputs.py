@@ -185,9 +185,10 @@ def test_simulate_is_reproducible_with_a_seed(outputs) -> None:
 def test_why_not_on_a_known_no_example() -> None:
     done = run("check", str(NO_MODEL), "--quiet")
     assert done.returncode == 1
-    assert ("why not:    the initial belief {s0} is losing: some hidden state can never reach "
-            "a set of states that can recur while winning, whatever the controller does"
-            in done.stdout.splitlines())
+    assert ("why not:    the initial belief {s0} is losing; no belief reachable by enabled "
+            "actions holds a state from which every continuation misses the parity objective "
+            "of the file, so the loss comes from chance and from what the controller cannot "
+            "observe" in done.stdout.splitlines())
 
 
 def test_timeout_is_honoured(tmp_path) -> None:

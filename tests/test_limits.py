@@ -53,8 +53,8 @@ def test_symbolic_engine_builds_and_solves_it(lamps_grid: Path,
                    "--no-check", "--json", "--quiet"])
     result = json.loads(capsys.readouterr().out)
     assert status == 0 and result["verdict"] is True
-    assert (result["states"], result["supports"], result["max_support"]) == (
-        22 * 2**20 + 2, 109, 14 * 2**20)
+    assert (result["states"], result["sink"], result["parity_states"], result["supports"],
+            result["max_support"]) == (22 * 2**20 + 1, True, 22 * 2**20 + 2, 109, 14 * 2**20)
     assert result["layout"] == "sets"
 
 

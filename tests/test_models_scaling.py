@@ -86,8 +86,10 @@ def _grid_case(tmp_path: Path, capsys: pytest.CaptureFixture[str], args: tuple[s
     path = _generate(tmp_path, "unknown_grid.py", *args)
     result = case_studies._check_json(capsys, str(path), "--props", GRID_PROPS)
     n = int(args[0])
-    assert result["states"] == n * n + n + 4
-    assert (result["verdict"], result["states"], result["supports"]) == expected
+    # the model as Storm builds it; the losing sink of disabled actions is one more
+    assert (result["states"], result["sink"]) == (n * n + n + 3, True)
+    assert result["parity_states"] == n * n + n + 4
+    assert (result["verdict"], result["parity_states"], result["supports"]) == expected
     assert result["controller_checked"] is (True if expected[0] else None)
 
 
@@ -192,7 +194,7 @@ def test_rocksample_verdict_is_the_authors(nkc: tuple[int, int, int],
     result = case_studies._check_json(capsys, str(PRISM / f"rocksample{n}_{k}_{c}.prism"),
                                       "--parity", ROCK_PARITY)
     # priorities {1, 2}: the reduction keeps the states, as in the paper's Table 1
-    assert (result["states"], result["reduced_states"]) == (states, states)
+    assert (result["parity_states"], result["reduced_states"]) == (states, states)
     assert result["verdict"] is verdict
     assert result["controller_checked"] is (True if verdict else None)
 
@@ -205,7 +207,7 @@ def test_rocksample_ltl_property_is_the_parity_objective(
         result = case_studies._check_json(capsys, str(PRISM / f"rocksample{n}_{k}_{c}.prism"),
                                           "--props", str(PRISM / "rocksample.props"))
         assert result["verdict"] is verdict
-        assert result["states"] == ROCKSAMPLE[nkc][1]
+        assert result["parity_states"] == ROCKSAMPLE[nkc][1]
 
 
 # Beyond the paper: RockSample[5,2] (rocks at 3,2 and 4,2 by the seeded placement, start
@@ -220,7 +222,7 @@ def test_rocksample_other_sizes(c: int, tmp_path: Path,
     path = _generate(tmp_path, "rocksample.py", "5", "2", str(c))
     assert "rocks at (x,y) =\n// 3,2 4,2, start cell 0,2" in path.read_text(encoding="utf-8")
     result = case_studies._check_json(capsys, str(path), "--parity", ROCK_PARITY)
-    assert (result["verdict"], result["states"]) == ROCK_OTHER[c]
+    assert (result["verdict"], result["parity_states"]) == ROCK_OTHER[c]
     assert result["controller_checked"] is (True if ROCK_OTHER[c][0] else None)
 
 
@@ -247,8 +249,8 @@ def test_hidden_lamps_multiply_the_supports_not_their_number(tmp_path: Path, lam
     explicit = _check_json(model)
     symbolic = _check_json(model, "--engine", "symbolic")
     assert symbolic["layout"] == "sets"
-    for key in ("verdict", "states", "supports", "max_support", "product_states",
-                "controller_nodes"):
+    for key in ("verdict", "states", "sink", "parity_states", "supports", "max_support",
+                "product_states", "controller_nodes"):
         assert symbolic[key] == explicit[key], key
     assert (explicit["verdict"], explicit["supports"]) == (True, 109)
     assert explicit["max_support"] == 14 * 2 ** lamps
