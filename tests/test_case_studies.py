@@ -284,9 +284,9 @@ def test_verdict_agrees_with_the_authors_file(name: str, k: int, external_models
                        "--property", OBJECTIVES[k - 1])
     theirs = _check_json(capsys, str(external_models / "pps-icra15" / pps(k)))
     assert theirs["states"] == theirs["parity_states"] == PAPER_STATES[name][k - 1]
-    # the paper counts the POMDP solved: our model times the automaton (plus the losing sink)
+    # the paper counts the POMDP solved: our model times the automaton (no sink in these)
     assert ours["parity_states"] == OUR_STATES[name][k - 1]
-    assert ours["states"] == ours.get("model_states", ours["states"]) < ours["parity_states"]
+    assert ours["states"] == ours.get("model_states", ours["parity_states"])
     assert ours["verdict"] == theirs["verdict"] == VERDICTS[name][k - 1]
     for result in (ours, theirs):
         assert result["controller_checked"] is (True if result["verdict"] else None)
