@@ -302,7 +302,15 @@ def _explanation(loaded: Loaded | SymbolicLoaded, args: argparse.Namespace,
     g = loaded.pomdp
     names = ([name.split(" | ", 1)[0] for name in g.states]     # product state: "s | q"
              if "automaton_states" in loaded.info else None)
-    return explain_no(g, objective_words(loaded.describe), sink_index(loaded), names), None
+    return explain_no(g, _objective_text(loaded, args), sink_index(loaded), names), None
+
+
+def _objective_text(loaded: Loaded | SymbolicLoaded, args: argparse.Namespace) -> str:
+    """The objective as the user wrote it: the ``--ltl`` text, else
+    ``frontend.report.objective_words``."""
+    if args.ltl is not None:
+        return " ".join(args.ltl.split())
+    return objective_words(loaded.describe)
 
 
 def sink_index(loaded: Loaded) -> int | None:
@@ -366,7 +374,7 @@ def result_object(loaded: Loaded, args: argparse.Namespace, solution: Solution,
         "engine": args.engine,
         "method": solution.method,
         "verdict": solution.verdict,
-        "why": verdict_reason(solution.verdict, objective_words(loaded.describe)),
+        "why": verdict_reason(solution.verdict, _objective_text(loaded, args)),
         "explanation": explanation[0],
         "states": loaded.info.get("states", stats["states"]),
         "sink": has_sink(loaded),
@@ -404,7 +412,7 @@ def _report(loaded: Loaded, file: str, solution: Solution, check_message: str,
     lines = [f"model:      {loaded.name or file} ({file})"]
     lines += [f"{key + ':':11} {value}" for key, value in loaded.describe]
     lines += [f"verdict:    {verdict}",
-              f"why:        {verdict_reason(solution.verdict, objective_words(loaded.describe))}",
+              f"why:        {verdict_reason(solution.verdict, _objective_text(loaded, args))}",
               f"method:     {method_line(solution.method, solution.reason)}",
               f"sizes:      {sizes_line(info, stats)}"]
     if args.engine == "symbolic":

@@ -29,7 +29,7 @@ def objective_words(describe: Sequence[tuple[str, str]]) -> str:
     """The objective as the user wrote it, from the loader's ``describe`` lines: the path
     formula inside the brackets of a property (``property``, or ``objective`` with its
     classification tag dropped), the formula
-    of ``--ltl``, ``the automaton FILE``, ``the priorities EXPR``; for a file that carries its
+    of ``--ltl``, ``the automaton FILE``, ``the parity objective of the priorities EXPR``; for a file that carries its
     priorities (PPS), ``the parity objective of the file``."""
     lines = dict(describe)
     text = lines.get("property")
@@ -42,7 +42,7 @@ def objective_words(describe: Sequence[tuple[str, str]]) -> str:
     if "[" in text and text.endswith("]"):                # Pmax=? [ F "goal" ]
         return " ".join(text[text.index("[") + 1:-1].split())
     for prefix, replacement in (("LTL ", ""), ("automaton ", "the automaton "),
-                                ("parity ", "the priorities ")):
+                                ("parity ", "the parity objective of the priorities ")):
         if text.startswith(prefix):
             return replacement + text[len(prefix):]
     return text
