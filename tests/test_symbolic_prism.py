@@ -18,8 +18,9 @@ PRISM model and property that the other tests use:
   automaton),
 
 ``almostsure check ... --json`` must give, in every layout that applies, exactly the explicit
-engine's ``verdict``, ``method``, ``states``, ``reduced_states``, ``supports``, ``max_support``,
-``product_states``, ``product_observations`` and ``controller_nodes``, and ``controller_checked``
+engine's ``verdict``, ``method``, ``states``, ``sink``, ``parity_states``, ``reduced_states``,
+``supports``, ``max_support``, ``product_states``, ``product_observations``,
+``controller_nodes`` and ``explanation`` (of a NO), and ``controller_checked``
 true on YES (the controller is checked against the explicit build).  Layouts: *sets* only where
 the explicit method is a fast path (reach or buchi) or trivial (all priorities of one
 parity); on the general pipeline ``--layout sets`` must refuse the objective with the
@@ -65,12 +66,14 @@ LAYOUTS = ("hybrid", "full", "sets", "antichain")
 LISTING = ("hybrid", "full", "sets")
 """The layouts that list belief supports: they give the explicit engine's sizes."""
 FAST = ("reach", "buchi")
-KEYS = ("verdict", "method", "states", "reduced_states", "supports", "max_support",
-        "product_states", "product_observations", "controller_nodes", "controller_checked")
+KEYS = ("verdict", "method", "states", "sink", "parity_states", "reduced_states", "supports",
+        "max_support", "product_states", "product_observations", "controller_nodes",
+        "controller_checked", "explanation")
 REFUSAL = ("almostsure: error: the {} layout solves reachability and Buchi objectives "
            "(the (state, support) product); this objective needs recurrence guesses: use "
            "--layout hybrid or full\n")
-ANTICHAIN_KEYS = ("verdict", "method", "states", "reduced_states", "controller_checked")
+ANTICHAIN_KEYS = ("verdict", "method", "states", "sink", "parity_states", "reduced_states",
+                  "controller_checked", "explanation")
 """What the antichain layout must give as the explicit engine does (it lists no supports;
 ``controller_checked`` covers its certificate and, on models of at most
 symbolic.solver.LISTED_STATES states, its listed controller)."""
