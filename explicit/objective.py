@@ -323,7 +323,7 @@ _COMPARISONS: dict[str, Callable[[Value, Value], bool]] = {
 _ARITHMETIC: dict[str, Callable[[Value, Value], Value]] = {
     "+": lambda a, b: a + b, "-": lambda a, b: a - b, "*": lambda a, b: a * b,
 }
-_ARITY = {"min": 2, "max": 2, "floor": 1, "ceil": 1, "pow": 2, "mod": 2, "log": 2}
+_ARITY = {"min": 2, "max": 2, "floor": 1, "ceil": 1, "pow": 2, "mod": 2, "log": 2, "%": 2}
 _VARIADIC = ("min", "max")
 
 
@@ -454,9 +454,9 @@ class _Compiler:
         if func in ("floor", "ceil"):
             rounding = math.floor if func == "floor" else math.ceil
             return "int", lambda s: rounding(args[0](s))
-        if func == "mod" and not all_int:
-            raise self.error("mod takes int arguments", expr.pos)
-        operation = {"mod": operator.mod, "log": math.log,
+        if func in ("mod", "%") and not all_int:
+            raise self.error(f"{func} takes int arguments", expr.pos)
+        operation = {"mod": operator.mod, "%": _storm_modulo, "log": math.log,
                      "pow": _int_power if all_int else math.pow}[func]
         kind = "double" if func == "log" or not all_int else "int"
         return kind, self._checked(lambda s: operation(args[0](s), args[1](s)), expr)
@@ -473,6 +473,14 @@ class _Compiler:
 
 def _negate(value: Callable[[int], Value]) -> Callable[[int], Value]:
     return lambda s: not value(s)
+
+
+def _storm_modulo(a: int, b: int) -> int:
+    """Storm's ``a % b`` (``frontend.prism_semantics.storm_modulo``)."""
+    if b == 0:
+        raise ZeroDivisionError("modulo by zero")
+    r = abs(a) % abs(b)
+    return r if a >= 0 else -r + b
 
 
 def _int_power(base: int, exponent: int) -> int:

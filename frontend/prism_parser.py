@@ -44,7 +44,8 @@ from frontend.prism_ast import (INT_LIMIT, Assignment, Binary, Branch, Call, Com
 # the builder (which picks what it needs by position) and syntax errors can print each expected
 # terminal by its text.  Operator precedence is PRISM's (prism/src/parser/PrismParser.jj),
 # loosest first: c ? a : b (right-assoc), => (right-assoc), <=>, |, &, !, = !=, < <= > >=, + -,
-# * /, ^ (right-assoc, as pow), unary -.  Constructs outside the subset are either parsed and
+# * /, ^ (right-assoc, as pow) and Storm's % (modulo, not associative, nor mixed with ^, as
+# in Storm's grammar), unary -.  Constructs outside the subset are either parsed and
 # refused by the builder (model types ctmc/pta/..., unknown constant types, unbounded int
 # variables) or refused when the parser meets their keyword (init at the top level, system,
 # rate, invariant, clock, ...).
@@ -120,8 +121,10 @@ reward_item: LBRACK ident? RBRACK expr COLON expr SEMI   -> transition_reward
          | add_expr (PLUS | MINUS) mul_expr         -> binary
 ?mul_expr: pow_expr
          | mul_expr (TIMES | DIVIDE) pow_expr       -> binary
-?pow_expr: unary_expr
-         | unary_expr CARET pow_expr               -> power
+?pow_expr: caret_expr
+         | unary_expr PERCENT unary_expr           -> modulo
+?caret_expr: unary_expr
+           | unary_expr CARET caret_expr           -> power
 ?unary_expr: atom
            | MINUS unary_expr              -> unary
 ?atom: INT                                 -> int_literal
@@ -185,6 +188,7 @@ MINUS: "-"
 TIMES: "*"
 DIVIDE: "/"
 CARET: "^"
+PERCENT: "%"
 QMARK: "?"
 COLON: ":"
 SEMI: ";"
@@ -498,6 +502,10 @@ class _Builder(Transformer):
         base, exponent = children[0], children[2]
         return Call("pow", (base, exponent), base.pos)
 
+    def modulo(self, children: list) -> Call:
+        """Storm's ``a % b`` (``frontend.prism_semantics.storm_modulo``)."""
+        return Call("%", (children[0], children[2]), children[0].pos)
+
     def int_literal(self, children: list) -> Literal:
         token = children[0]
         value = bounded_int(token.value, INT_LIMIT)
@@ -545,6 +553,12 @@ def _storm_constructs(parser: Lark, text: str, file: str) -> tuple[str, ...]:
             seen.add(token.value)
             notes.append(f"{where}: '{token.value}' is a PRISM keyword, which PRISM refuses "
                          "as a name; read as Storm reads it, as a name")
+        elif token.type == "PERCENT" and "%" not in seen:
+            seen.add("%")
+            notes.append(f"{where}: the modulo operator '%', which PRISM refuses; read as "
+                         "Storm reads it: a % b is mod(a, b), binding tighter than * and /, "
+                         "and for a < 0 the remainder of a / b rounded towards zero, plus b "
+                         "(so -3 % 3 is 3)")
         elif token.type == "IDENT" and previous in ("LABEL", "OBSERVABLE"):
             notes.append(f"{where}: {previous.lower()} name '{token.value}' without quotes, "
                          f"which PRISM refuses; read as Storm reads it, as \"{token.value}\"")
@@ -552,9 +566,9 @@ def _storm_constructs(parser: Lark, text: str, file: str) -> tuple[str, ...]:
     return tuple(notes)
 
 
-# A cheap test before lexing again: a keyword Storm accepts as a name, or an unquoted name
-# after ``label`` or ``observable``.
-_MAYBE_STORM = re.compile(r"\b(?:%s)\b|\b(?:label|observable)\s+[A-Za-z_]"
+# A cheap test before lexing again: a keyword Storm accepts as a name, an unquoted name
+# after ``label`` or ``observable``, or a ``%``.
+_MAYBE_STORM = re.compile(r"\b(?:%s)\b|\b(?:label|observable)\s+[A-Za-z_]|%%"
                           % "|".join(sorted(STORM_NAMES)))
 
 

@@ -33,7 +33,8 @@ PROBABILITY_TOLERANCE = 1e-6
 BUILTIN_LABELS = ("init", "deadlock")
 FUNCTIONS = ("min", "max", "floor", "ceil", "pow", "mod", "log")
 _ARITY = {"min": (1, None), "max": (1, None), "floor": (1, 1), "ceil": (1, 1), "pow": (2, 2),
-          "mod": (2, 2), "log": (2, 2)}
+          "mod": (2, 2), "log": (2, 2), "%": (2, 2)}
+# "%" is Storm's modulo operator, a % b (the parser's Call("%", (a, b))), not a function name.
 _ARTICLE = {"int": "an int", "double": "a double", "bool": "a Boolean"}
 _MODEL_ARTICLE = {"mdp": "an mdp", "dtmc": "a dtmc"}
 _INT_VALUE = re.compile(r"[+-]?[0-9]+")
@@ -86,6 +87,16 @@ def modulo(a: int, b: int, pos: tuple[int, int]) -> int:
     if b <= 0:
         raise EvalError(f"mod with non-positive divisor {b}", pos)
     return a % b
+
+
+def storm_modulo(a: int, b: int, pos: tuple[int, int]) -> int:
+    """Storm's ``a % b``: ``a >= 0 ? r : r + b`` with r the remainder of a / b rounded
+    towards zero (C++'s ``%``), as stormpy's build shows it (tests/test_prism_storm.py):
+    the result of ``mod`` for b > 0 except that -3 % 3 is 3; b < 0 is allowed."""
+    if b == 0:
+        raise EvalError("modulo by zero in '%'", pos)
+    r = abs(a) % abs(b)
+    return r if a >= 0 else -r + b
 
 
 def int_power(a: int, b: int, pos: tuple[int, int]) -> int:
@@ -148,8 +159,8 @@ def logarithm(x: float, b: float) -> float:
     return divide(ln(x), ln(b))
 
 
-RUNTIME = {"_div": divide, "_mod": modulo, "_ipow": int_power, "_fpow": float_power,
-           "_floor": floor_of, "_ceil": ceil_of, "_trunc": toward_zero, "_log": logarithm,
+RUNTIME = {"_div": divide, "_mod": modulo, "_smod": storm_modulo, "_ipow": int_power,
+           "_fpow": float_power, "_floor": floor_of, "_ceil": ceil_of, "_trunc": toward_zero, "_log": logarithm,
            "_INF": math.inf, "_NAN": math.nan, "_EvalError": EvalError}
 
 
@@ -193,6 +204,8 @@ def call_spec(func: str, types: list[str]
         return "double", float_power, "_fpow", False
     if func == "mod":
         return "int", modulo, "_mod", True
+    if func == "%":
+        return "int", storm_modulo, "_smod", True
     return "double", logarithm, "_log", False
 
 
@@ -988,12 +1001,13 @@ class Semantics:
             raise self.error(f"function '{func}' expects {want} argument"
                              f"{'s' if want != '1' else ''}, found {n}", e.pos)
         args = [self.compile(a, scope) for a in e.args]
+        what = "the modulo operator '%'" if func == "%" else f"function '{func}'"
         for arg, code in zip(e.args, args):
             if code.type == "bool":
-                raise self.error(f"function '{func}' expects int or double arguments, found a "
+                raise self.error(f"{what} expects int or double arguments, found a "
                                  "Boolean expression", arg.pos)
-            if func == "mod" and code.type != "int":
-                raise self.error(f"function 'mod' expects int arguments, found "
+            if func in ("mod", "%") and code.type != "int":
+                raise self.error(f"{what} expects int arguments, found "
                                  f"{_ARTICLE[code.type]} expression", arg.pos)
         pos = (e.pos.line, e.pos.column)
         typ, impl, src_name, with_pos = call_spec(func, [a.type for a in args])

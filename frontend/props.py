@@ -221,6 +221,8 @@ def show_expr(expr: Expr) -> str:
         return f"({show_expr(expr.left)} {expr.op} {show_expr(expr.right)})"
     if isinstance(expr, Ite):
         return f"({show_expr(expr.cond)} ? {show_expr(expr.then)} : {show_expr(expr.else_)})"
+    if expr.func == "%":                                    # Storm's modulo operator
+        return f"({show_expr(expr.args[0])} % {show_expr(expr.args[1])})"
     return f"{expr.func}({', '.join(show_expr(arg) for arg in expr.args)})"
 
 

@@ -442,7 +442,8 @@ WITH_FORMULAS = {  # PRISM and Storm let a property use the model's formula name
     "ltl": (("--ltl", "(G F inA) & (G F inC)"), ("--ltl", '(G F "inA") & (G F "inC")')),
     "parity": (("--parity", "inD ? 2 : (inC ? 1 : 3)"), ("--parity", '"inD" ? 2 : ("inC" ? 1 : 3)')),
 }
-TIMES = ("time_s", "times_s", "peak_rss_mb", "objective")
+TIMES = ("time_s", "times_s", "peak_rss_mb", "objective", "why")
+"""Keys that may differ: times, and the objective in the user's words (``why``)."""
 
 
 @pytest.mark.parametrize("name", list(WITH_FORMULAS))
