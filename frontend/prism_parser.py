@@ -620,6 +620,11 @@ def _syntax_error(err: UnexpectedInput, text: str, file: str) -> InputError:
     if text.startswith("/*", start) or (start > 0 and text.startswith("/*", start - 1)):
         line, column = line_column(text, start if text.startswith("/*", start) else start - 1)
         return InputError("unterminated comment: '/*' without '*/'", file, line, column)
+    if token.type in ("PERCENT", "CARET") and "TIMES" in expected:   # after a % b or a ^ b
+        return InputError(f"'{token.value}' after a '%' or '^' operation needs parentheses "
+                          "(as in Storm's grammar, '%' takes neither a '%' nor a '^' operation "
+                          "as its operand): write (a % b) % c or (a ^ b) % c",
+                          file, token.line, token.column)
     return InputError(_token_message(token, expected), file, token.line, token.column)
 
 

@@ -165,6 +165,25 @@ endmodule
 """
 _HALVING = "divides integers with '/', a double in PRISM, which refuses it; read as Storm " \
     "reads it, the value rounded towards zero"
+# Storm's modulo operator: binds tighter than * (2 * x % K is 2 * (x % K)), negative
+# operands (-3 % 3 is 3 in Storm, x % -K), in updates, guards, labels and observables.
+MODULO = """pomdp
+observables o endobservables
+observable "odd" = x % 2 = 1;
+const int K = 3;
+module m
+  x : [-4..6] init -4;
+  o : [0..3] init 0;
+  [step] x < 6 -> 0.5:(x'=x+1)&(o'=(x+1) % K = 0 ? 1 : 0)
+                + 0.5:(x'=min(6, x + 2 * x % K + 1))&(o'=x % -K = 1 ? 2 : 0);
+  [step] x = 6 -> (x'=6)&(o'=3);
+endmodule
+label "goal" = x % K * 2 = 2 & -x % 4 != 1;
+label "third" = x % 3 = 3;
+"""
+_MODULO = ("the modulo operator '%', which PRISM refuses; read as Storm reads it: a % b is "
+           "mod(a, b), binding tighter than * and /, and for a < 0 the remainder of a / b "
+           "rounded towards zero, plus b (so -3 % 3 is 3)")
 STORM_DIALECT = {
     "drone": (DRONE, "R=2", [
         "3:11: 'R' is a PRISM keyword, which PRISM refuses as a name; read as Storm reads it, "
@@ -185,6 +204,7 @@ STORM_DIALECT = {
         "9:11: the upper bound of variable 'y' divides integers with '/', a double in PRISM, "
         "which refuses it here; read as Storm reads it, as an int (the quotient rounded "
         "towards zero: 3)"]),
+    "modulo": (MODULO, "", [f"3:22: {_MODULO}"]),
     "halving": (HALVING, "", [f"8:27: the update of variable 'x' {_HALVING}",
                               f"8:43: the update of variable 'y' {_HALVING}",
                               f"9:22: the update of variable 'x' {_HALVING}",
@@ -720,3 +740,47 @@ def test_mutated_file_builds_or_raises_input_error(external_models: Path,
 def test_storm_dialect_warns(name: str) -> None:
     text, constants, warnings = STORM_DIALECT[name]
     assert build(text, constants).warnings == tuple(f"m.prism:{w}" for w in warnings)
+
+
+_MODULO_MODEL = """pomdp
+observables x endobservables
+module m
+  x : [0..4] init 0;
+  [a] true -> (x'=VALUE);
+endmodule
+"""
+_NEEDS_PARENTHESES = ("after a '%' or '^' operation needs parentheses (as in Storm's grammar, "
+                      "'%' takes neither a '%' nor a '^' operation as its operand): write "
+                      "(a % b) % c or (a ^ b) % c")
+MODULO_ERRORS = {
+    "x % 3 % 2": f"5:25: '%' {_NEEDS_PARENTHESES}",
+    "x ^ 2 % 3": f"5:25: '%' {_NEEDS_PARENTHESES}",
+    "x % 2 ^ 2": f"5:25: '^' {_NEEDS_PARENTHESES}",
+    "x % % 2": "5:23: expected an expression, found '%'",
+    "x % 0": "5:19: modulo by zero in '%' in state (x=0)",
+    "x % (x - x)": "5:19: modulo by zero in '%' in state (x=0)",
+    "x % 2.0": "5:23: the modulo operator '%' expects int arguments, found a double expression",
+}
+"""Storm's ``%`` where Storm's parser refuses it too (the first three, checked with stormpy in
+tests/test_prism_storm.py) or where the value is not an int."""
+
+
+@pytest.mark.parametrize("value", sorted(MODULO_ERRORS))
+def test_modulo_errors(value: str) -> None:
+    assert error_of(_MODULO_MODEL.replace("VALUE", value)) == f"m.prism:{MODULO_ERRORS[value]}"
+
+
+def test_modulo_is_storms() -> None:
+    """-3 % 3 is 3 (Storm), 7 % -3 is 1, -7 % 3 is 2, and % binds tighter than *."""
+    model = build("""pomdp
+observables x endobservables
+module m
+  x : [-10..10] init 0;
+  [a] x = 0 -> (x'=-3 % 3);
+  [a] x = 3 -> (x'=7 % -3);
+  [a] x = 1 -> (x'=-7 % 3);
+  [a] x = 2 -> (x'=2 * 7 % 4 + 1);
+  [a] x = 7 -> true;
+endmodule
+""").model
+    assert model.states == ("x=0", "x=3", "x=1", "x=2", "x=7")

@@ -37,7 +37,8 @@ from explicit.prism_build import build_explicit, parse_constants
 from frontend.errors import InputError
 from frontend.ir import ExplicitModel
 from frontend.prism_parser import parse_program, read_program
-from test_prism_build import EXPECTED, LARGER, REFUSED, ROVER, STORM_DIALECT, SYNC
+from test_prism_build import (EXPECTED, LARGER, MODULO_ERRORS, REFUSED, ROVER, STORM_DIALECT,
+                              SYNC, _MODULO_MODEL)
 
 stormpy = pytest.importorskip("stormpy")
 
@@ -310,6 +311,29 @@ def test_storm_dialect_is_storms_model(tmp_path: Path, name: str) -> None:
     result = build_explicit(read_program(path), parse_constants(constants))
     assert result.warnings == tuple(f"{path}:{warning}" for warning in warnings)
     compare(result.model, storm_build(path, constants), detailed=True)
+
+
+def test_storm_modulo_labels_are_storms(tmp_path: Path) -> None:
+    """Storm's ``%`` in labels (STORM_DIALECT["modulo"]): each label holds in
+    the states where Storm's labelling has it, -3 % 3 = 3 included."""
+    path = tmp_path / "modulo.prism"
+    path.write_text(STORM_DIALECT["modulo"][0], encoding="utf-8")
+    ours = build_explicit(read_program(path), {}).model
+    storm = storm_build(path)
+    keys = storm_valuations(storm, ours)
+    for label in ("goal", "third"):       # the observable "odd": in the observations
+        theirs = {keys[s] for s in storm.labeling.get_states(label)}
+        assert theirs == {ours.valuations[s] for s in ours.labels[label]}, label
+    assert {ours.states[s] for s in ours.labels["third"]} == {"x=-3, o=0"}
+
+
+@pytest.mark.parametrize("value", ["x % 3 % 2", "x ^ 2 % 3", "x % 2 ^ 2", "x % % 2"])
+def test_storm_refuses_chained_modulo_too(tmp_path: Path, value: str) -> None:
+    assert value in MODULO_ERRORS
+    path = tmp_path / "m.prism"
+    path.write_text(_MODULO_MODEL.replace("VALUE", value), encoding="utf-8")
+    with pytest.raises(RuntimeError, match="Parsing error at 5:"):
+        stormpy.parse_prism_program(str(path))
 
 
 def test_storm_truncates_constant_quotients(tmp_path: Path) -> None:
