@@ -34,6 +34,8 @@ from pathlib import Path
 import pytest
 
 from explicit.prism_build import build_explicit, parse_constants
+from frontend.cli import main
+from frontend.drn import read_drn
 from frontend.errors import InputError
 from frontend.ir import ExplicitModel
 from frontend.prism_parser import parse_program, read_program
@@ -343,3 +345,53 @@ def test_storm_truncates_constant_quotients(tmp_path: Path) -> None:
     storm = {c.name: c.definition.evaluate_as_int() for c in program.constants}
     ours = build_explicit(read_program(path), {"N": "5"}).constants
     assert storm == ours == {"N": 5, "r1x": 2, "shift": -3}
+
+
+# ---- DRN files, and the counts the command line reports ------------------------------------------
+
+@pytest.mark.parametrize("name", ["maze2_sl0.drn", "maze2_sl0_no_rew.drn"])
+def test_drn_file_is_storms_model(external_models: Path, name: str) -> None:
+    """Storm's explicit files: the same states, choices, transitions and observations (in
+    Storm's state order), and the same distributions, as stormpy's own reading."""
+    path = external_models / "storm-testfiles-pomdp" / name
+    ours = read_drn(path)
+    storm = stormpy.build_model_from_drn(str(path))
+    assert (ours.num_states, ours.num_choices, len(ours.observations)) == (
+        storm.nr_states, storm.nr_choices, storm.nr_observations)
+    assert sum(len(d) for row in ours.transitions for d in row) == storm.nr_transitions
+    assert list(ours.observation) == [storm.get_observation(s) for s in range(storm.nr_states)]
+    matrix = storm.transition_matrix
+    for state in storm.states:
+        theirs = sorted(tuple(sorted((t.column, round(t.value(), 12) if callable(t.value)
+                                      else round(t.value, 12)) for t in action.transitions))
+                        for action in state.actions)
+        mine = sorted(tuple((t, round(p, 12)) for t, p in dist)
+                      for dist in ours.transitions[state.id] if dist)
+        assert mine == theirs, state.id
+    assert matrix.nr_rows == storm.nr_choices
+
+
+CLI_COUNTS = [
+    ("storm-testfiles-pomdp/maze2.prism", "sl=0.3", 'Pmax=? [ F "goal" ]'),
+    ("storm-testfiles-pomdp/simple.prism", "slippery=0.4", 'Pmax=? [ F "goal" ]'),
+    ("storm-testfiles-pomdp/refuel.prism", "N=4", 'Pmax=? [ "notbad" U "goal" ]'),
+    ("prism-examples-pomdps/simple/maze.prism", "", 'Pmax=? [ F "target" ]'),
+    ("storm-testfiles-pomdp/maze2_sl0.drn", "", 'Pmax=? [ !"bad" U "goal" ]'),
+]
+
+
+@pytest.mark.parametrize(("file", "constants", "prop"), CLI_COUNTS)
+@pytest.mark.parametrize("engine", ["explicit", "symbolic"])
+def test_reported_counts_are_storms(external_models: Path, capsys, file: str, constants: str,
+                                    prop: str, engine: str) -> None:
+    """``states``, ``choices`` and ``observations`` of ``check --json`` are those of Storm's
+    build (issue 16: the losing sink is ``sink``/``parity_states``, not a state of the model)."""
+    path = external_models / file
+    argv = ["check", str(path), "--prop", prop, "--json", "--quiet", "--engine", engine]
+    main(argv + (["--const", constants] if constants else []))
+    result = json.loads(capsys.readouterr().out)
+    storm = (stormpy.build_model_from_drn(str(path)) if path.suffix == ".drn"
+             else storm_build(path, constants, valuations=False))
+    assert (result["states"], result["choices"], result["observations"]) == (
+        storm.nr_states, storm.nr_choices, storm.nr_observations)
+    assert result["parity_states"] == result["states"] + result["sink"]
