@@ -154,9 +154,10 @@ def explain_no(g: ExplicitPomdp, objective: str, sink: int | None = None,
     successors gives Upd(B, a, z).  The first B that holds a state of :func:`sure_losses` is
     reported: ``steps`` (action, observation) from the initial belief, ``belief`` (its states),
     ``lost_states`` (those of its states from which no continuation wins) and ``text`` (the report's
-    lines).  When no such belief is reachable (or more than ``max_beliefs`` were looked at)
-    ``steps`` is empty, ``belief`` is the initial one and ``lost_states`` empty: the loss is
-    one of probabilities and of what the controller cannot observe.  ``names`` name the
+    lines).  When no such belief is reachable ``steps`` is empty, ``belief`` is the initial one
+    and ``lost_states`` empty: the loss is one of probabilities and of what the controller
+    cannot observe; so it is, with a text that says where the search stopped, when more than
+    ``max_beliefs`` beliefs were found first.  ``names`` name the
     states in the output (default g's; for a product with an automaton, the model's states).
     """
     names = g.states if names is None else names
@@ -189,6 +190,11 @@ def explain_no(g: ExplicitPomdp, objective: str, sink: int | None = None,
                     parent[nxt] = (belief, a, z)
                     queue.append(nxt)
     initial = _names_of(names, start)
+    if found is None and queue:
+        return {"steps": [], "belief": initial, "lost_states": [], "text": [
+            f"the initial belief {_braces(initial)} is losing; none of the first {max_beliefs} "
+            "beliefs reachable by enabled actions holds a state from which every continuation "
+            f"misses {objective} (the search stopped there)"]}
     if found is None:
         return {"steps": [], "belief": initial, "lost_states": [], "text": [
             f"the initial belief {_braces(initial)} is losing; no belief reachable by enabled "

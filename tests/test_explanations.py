@@ -29,6 +29,7 @@ import pytest
 
 import test_symbolic_prism as suite
 from explicit.objective import SINK
+from explicit.explain import explain_no, sure_losses
 from explicit.solver import solve
 from frontend.cli import _parser, main
 from frontend.ir import ExplicitPomdp
@@ -178,3 +179,65 @@ def test_pinned_explanation_speaks_of_the_formula(engine: str) -> None:
         "{start=false, crashed=true, x=0, y=0, o=0}, and no continuation from start=false, "
         f"crashed=true, x=0, y=0, o=0 satisfies {formula}"]
     assert not any("priority" in line or "[buchi]" in line for line in lines)
+
+
+def _pomdp(rows: dict[str, tuple[int, str, dict[str, set[str]]]], actions: tuple[str, ...],
+           initial: str) -> ExplicitPomdp:
+    """An ExplicitPomdp from {state: (priority, observation, {action: successors})}."""
+    names = tuple(rows)
+    observations = tuple(dict.fromkeys(z for _, z, _ in rows.values()))
+    return ExplicitPomdp(
+        name="t", states=names, actions=actions, observations=observations,
+        observation=tuple(observations.index(z) for _, z, _ in rows.values()),
+        priority=tuple(p for p, _, _ in rows.values()), initial=names.index(initial),
+        successors=tuple(tuple(frozenset(names.index(t) for t in succ[a]) for a in actions)
+                         for _, _, succ in rows.values()))
+
+
+def _loop(name: str) -> dict[str, set[str]]:
+    return {"x": {name}, "y": {name}}
+
+
+GUESS = _pomdp({
+    "s0": (1, "z0", {"x": {"⊥"}, "y": {"a", "b"}}),      # x is disabled in s0
+    "a": (1, "z1", {"x": {"goal"}, "y": {"trap"}}),
+    "b": (1, "z1", {"x": {"trap"}, "y": {"goal"}}),
+    "goal": (0, "z2", _loop("goal")),
+    "trap": (1, "z3", _loop("trap")),
+    "⊥": (1, "z4", _loop("⊥")),
+}, ("x", "y"), "s0")
+
+
+def test_sure_losses_and_the_sink_never_taken() -> None:
+    assert {GUESS.states[s] for s in sure_losses(GUESS, sink=5)} == {"trap", "⊥"}
+    explanation = explain_no(GUESS, 'F "goal"', sink=5)
+    assert explanation == {
+        "steps": [{"action": "y", "observation": "z1"}, {"action": "x", "observation": "z3"}],
+        "belief": ["trap"], "lost_states": ["trap"],
+        "text": ["the initial belief {s0} is losing",
+                 'after y -> z1, x -> z3: the belief is {trap}, and no continuation from trap '
+                 'satisfies F "goal"']}
+
+
+def test_sure_losses_of_a_parity_objective() -> None:
+    """u: a cycle of least priority 2 (wins); w: 3 (loses); r <-> t: least 1 (loses); v can
+    go to u."""
+    g = _pomdp({
+        "v": (1, "z", {"x": {"u", "w"}, "y": {"r"}}),
+        "u": (2, "z", _loop("u")),
+        "w": (3, "z", _loop("w")),
+        "r": (2, "z", {"x": {"t"}, "y": {"t"}}),
+        "t": (1, "z", {"x": {"r"}, "y": {"r"}}),
+    }, ("x", "y"), "v")
+    assert {g.states[s] for s in sure_losses(g)} == {"w", "r", "t"}
+    assert explain_no(g, "the objective")["text"] == [
+        "the initial belief {v} is losing",
+        "after x -> z: the belief is {u; w}, and no continuation from w satisfies the objective"]
+
+
+def test_the_search_says_where_it_stopped() -> None:
+    explanation = explain_no(GUESS, 'F "goal"', sink=5, max_beliefs=1)
+    assert explanation == {"steps": [], "belief": ["s0"], "lost_states": [], "text": [
+        "the initial belief {s0} is losing; none of the first 1 beliefs reachable by enabled "
+        'actions holds a state from which every continuation misses F "goal" (the search '
+        "stopped there)"]}
