@@ -324,6 +324,7 @@ _ARITHMETIC: dict[str, Callable[[Value, Value], Value]] = {
     "+": lambda a, b: a + b, "-": lambda a, b: a - b, "*": lambda a, b: a * b,
 }
 _ARITY = {"min": 2, "max": 2, "floor": 1, "ceil": 1, "pow": 2, "mod": 2, "log": 2, "%": 2}
+# "%": Storm's modulo operator in a model's formula (the parser's Call("%", (a, b))).
 _VARIADIC = ("min", "max")
 
 
@@ -440,7 +441,8 @@ class _Compiler:
     def _call(self, expr: Call) -> Compiled:
         func, count = expr.func, len(expr.args)
         if func not in _ARITY:
-            raise self.error(f"unknown function {func} (functions: {', '.join(_ARITY)})",
+            known = ", ".join(name for name in _ARITY if name != "%")
+            raise self.error(f"unknown function {func} (functions: {known})",
                              expr.pos)
         if count < _ARITY[func] or (func not in _VARIADIC and count != _ARITY[func]):
             wanted = f"at least {_ARITY[func]}" if func in _VARIADIC else _ARITY[func]

@@ -262,7 +262,7 @@ _TERMINAL_WORDS = {"IDENT": "an identifier", "IDENTPRIME": "a primed variable (x
 _EXPRESSION_START = frozenset({"IDENT", "INT", "FLOAT", "QUOTED", "TRUE", "FALSE", "MIN", "MAX",
                                "LPAR", "MINUS", "NOT"})
 _OPERATORS = frozenset({"QMARK", "IMPLIES", "IFF", "OR", "AND", "EQ", "NE", "LT", "LE", "GT",
-                        "GE", "PLUS", "MINUS", "TIMES", "DIVIDE", "CARET"})
+                        "GE", "PLUS", "MINUS", "TIMES", "DIVIDE", "CARET", "PERCENT"})
 _TOP_LEVEL = frozenset({"MODULE", "CONST", "FORMULA", "LABEL", "GLOBAL", "REWARDS"})
 
 

@@ -784,3 +784,18 @@ module m
 endmodule
 """).model
     assert model.states == ("x=0", "x=3", "x=1", "x=2", "x=7")
+
+
+@pytest.mark.parametrize("engine", ["explicit", "symbolic"])
+def test_modulo_in_a_formula_a_property_uses(tmp_path: Path, capsys, engine: str) -> None:
+    """``formula r = x % 3`` in ``G r != 3``: -3 % 3 is 3 (Storm), reached from x = -4."""
+    from frontend.cli import main
+    path = tmp_path / "m.prism"
+    path.write_text("pomdp\nobservables o endobservables\nformula r = x % 3;\nmodule m\n"
+                    "  x : [-4..6] init -4;\n  o : [0..1] init 0;\n  [a] x < 6 -> (x'=x+1);\n"
+                    "  [a] x = 6 -> true;\nendmodule\n", encoding="utf-8")
+    assert main(["check", str(path), "--prop", "Pmax=? [ G r != 3 ]", "--engine", engine,
+                 "--quiet"]) == 1
+    assert main(["check", str(path), "--prop", "Pmax=? [ G r != 0 | x >= 0 ]", "--engine",
+                 engine, "--quiet"]) == 0
+    capsys.readouterr()
