@@ -241,3 +241,15 @@ def test_the_search_says_where_it_stopped() -> None:
         "the initial belief {s0} is losing; none of the first 1 beliefs reachable by enabled "
         'actions holds a state from which every continuation misses F "goal" (the search '
         "stopped there)"]}
+
+
+def test_bdd_engine_says_why_there_is_no_explanation() -> None:
+    """The BDD engine explains on the model built state by state, within --max-states (and
+    100,000 states): beyond, the report and the JSON say so."""
+    argv = [str(suite.PRISM / "unknown_grid4_slip.prism"), "--props",
+            str(suite.PRISM / "unknown_grid.props"), "--engine", "symbolic", "--max-states", "10"]
+    missing = "the model has more than 10 states; the explanation is computed state by state"
+    assert [line for line in _text(argv) if line.startswith("why not:")] == [
+        f"why not:    not computed: {missing}"]
+    status, result, _ = suite.run_check(argv)
+    assert (status, result["explanation"], result["explanation_missing"]) == (1, None, missing)
