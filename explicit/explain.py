@@ -138,9 +138,9 @@ def sure_losses(g: ExplicitPomdp, sink: int | None = None) -> frozenset[int]:
     return frozenset(range(g.num_states)) - alive
 
 
-def _names_of(names: Sequence[str], belief: int) -> list[str]:
-    """The names of the states of ``belief``, each once, in state order."""
-    return list(dict.fromkeys(names[s] for s in range(belief.bit_length()) if belief >> s & 1))
+def _names_of(names: Sequence[str], belief: Sequence[int]) -> list[str]:
+    """The names of the states of ``belief`` (sorted), each once."""
+    return list(dict.fromkeys(names[s] for s in belief))
 
 
 def explain_no(g: ExplicitPomdp, objective: str, sink: int | None = None,
@@ -162,30 +162,24 @@ def explain_no(g: ExplicitPomdp, objective: str, sink: int | None = None,
     """
     names = g.states if names is None else names
     lost = sure_losses(g, sink)
-    lost_mask = sum(1 << s for s in lost)
-    classes: dict[int, int] = {}
-    for s, z in enumerate(g.observation):
-        classes[z] = classes.get(z, 0) | 1 << s
-    start = 1 << g.initial
-    parent: dict[int, tuple[int, int, int] | None] = {start: None}
+    start = (g.initial,)
+    parent: dict[tuple[int, ...], tuple[tuple[int, ...], int, int] | None] = {start: None}
     queue = deque([start])
     found = None
     while queue and len(parent) <= max_beliefs:
-        belief = queue.popleft()
-        if belief & lost_mask:
+        belief = queue.popleft()                   # a sorted tuple of states
+        if not lost.isdisjoint(belief):
             found = belief
             break
-        states = [s for s in range(belief.bit_length()) if belief >> s & 1]
         for a in range(len(g.actions)):
-            if any(sink in g.successors[s][a] for s in states):
+            if any(sink in g.successors[s][a] for s in belief):
                 continue                    # not enabled in some state of the belief
-            after = 0
-            for s in states:
+            split: dict[int, set[int]] = {}
+            for s in belief:
                 for t in g.successors[s][a]:
-                    after |= 1 << t
-            for z in sorted({g.observation[t] for t in range(after.bit_length())
-                             if after >> t & 1}):
-                nxt = after & classes[z]
+                    split.setdefault(g.observation[t], set()).add(t)
+            for z in sorted(split):
+                nxt = tuple(sorted(split[z]))
                 if nxt not in parent:
                     parent[nxt] = (belief, a, z)
                     queue.append(nxt)
@@ -207,7 +201,7 @@ def explain_no(g: ExplicitPomdp, objective: str, sink: int | None = None,
         steps.append({"action": g.actions[a], "observation": g.observations[z]})
     steps.reverse()
     belief_names = _names_of(names, found)
-    losing = _names_of(names, found & lost_mask)
+    losing = _names_of(names, tuple(s for s in found if s in lost))
     cause = (f"no continuation from {_braces(losing)} satisfies {objective}" if len(losing) > 1
              else f"no continuation from {losing[0]} satisfies {objective}")
     text = [f"the initial belief {_braces(initial)} is losing"]
