@@ -51,8 +51,10 @@ REFUSALS = ("error: the antichain layout solves reachability and Buchi objective
 ALIASES = {"antichain": "symbolic:antichain"}
 """Engine names that stand for an engine with a layout."""
 PLOT_NAME = "table1_time_vs_size.png"
-SIZES = ("states", "reduced_states", "supports", "max_support", "product_states",
-         "bdd_peak_nodes")
+SIZES = ("states", "parity_states", "reduced_states", "supports", "max_support",
+         "product_states", "bdd_peak_nodes")
+"""``states`` is the model's (as Storm builds it); ``parity_states`` the POMDP solved (with
+the automaton and the losing sink), the paper's |S|."""
 COLUMNS = ["case_study", "row", "paper_time_s", "input", "engine", "status", "verdict",
            "time_s", "solver_s", "wall_s", "ratio_ours_paper", "ratio_symbolic_explicit",
            "verdicts_agree", *SIZES, "controller_nodes", "controller_checked", "method",

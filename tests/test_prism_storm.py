@@ -349,7 +349,18 @@ def test_storm_truncates_constant_quotients(tmp_path: Path) -> None:
 
 # ---- DRN files, and the counts the command line reports ------------------------------------------
 
-@pytest.mark.parametrize("name", ["maze2_sl0.drn", "maze2_sl0_no_rew.drn"])
+DRN_FILES = ["maze2_sl0.drn", "maze2_sl0_no_rew.drn"]
+
+
+def test_drn_files_are_every_drn_file(external_models: Path) -> None:
+    """The DRN files below are all of the folder's (the other formats Storm reads are the
+    PRISM files of tests/test_prism_build.py's table, which covers every one)."""
+    found = sorted(p.relative_to(external_models).as_posix()
+                   for p in external_models.rglob("*") if p.suffix.lower() == ".drn")
+    assert found == [f"storm-testfiles-pomdp/{name}" for name in DRN_FILES]
+
+
+@pytest.mark.parametrize("name", DRN_FILES)
 def test_drn_file_is_storms_model(external_models: Path, name: str) -> None:
     """Storm's explicit files: the same states, choices, transitions and observations (in
     Storm's state order), and the same distributions, as stormpy's own reading."""
