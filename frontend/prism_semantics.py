@@ -160,7 +160,8 @@ def logarithm(x: float, b: float) -> float:
 
 
 RUNTIME = {"_div": divide, "_mod": modulo, "_smod": storm_modulo, "_ipow": int_power,
-           "_fpow": float_power, "_floor": floor_of, "_ceil": ceil_of, "_trunc": toward_zero, "_log": logarithm,
+           "_fpow": float_power, "_floor": floor_of, "_ceil": ceil_of, "_trunc": toward_zero,
+           "_log": logarithm,
            "_INF": math.inf, "_NAN": math.nan, "_EvalError": EvalError}
 
 

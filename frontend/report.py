@@ -28,9 +28,9 @@ METHODS = {
 def objective_words(describe: Sequence[tuple[str, str]]) -> str:
     """The objective as the user wrote it, from the loader's ``describe`` lines: the path
     formula inside the brackets of a property (``property``, or ``objective`` with its
-    classification tag dropped), the formula
-    of ``--ltl``, ``the automaton FILE``, ``the parity objective of the priorities EXPR``; for a file that carries its
-    priorities (PPS), ``the parity objective of the file``."""
+    classification tag dropped), the formula of ``--ltl``, ``the automaton FILE``, ``the
+    parity objective of the priorities EXPR``; for a file that carries its priorities (PPS),
+    ``the parity objective of the file``."""
     lines = dict(describe)
     text = lines.get("property")
     if text is None:

@@ -34,6 +34,7 @@ from explicit.solver import solve
 from frontend.cli import _parser, main
 from frontend.ir import ExplicitPomdp
 from frontend.loading import load_model
+from frontend.report import objective_words
 
 NO_CASES = (
     "hallway2-sequencing", "cheese23-hard", "RS4_2_3", "RS4_2_3-props", "unknown_grid4_slip",
@@ -81,7 +82,8 @@ def starting_from(g: ExplicitPomdp, belief: frozenset[int]) -> ExplicitPomdp:
     n = g.num_states
     return ExplicitPomdp(
         name=g.name, states=g.states + ("start",), actions=g.actions,
-        observations=g.observations + ("start",), observation=g.observation + (len(g.observations),),
+        observations=g.observations + ("start",),
+        observation=g.observation + (len(g.observations),),
         priority=g.priority + (max(g.priority),), initial=n,
         successors=g.successors + (tuple(belief for _ in g.actions),))
 
@@ -253,3 +255,18 @@ def test_bdd_engine_says_why_there_is_no_explanation() -> None:
         f"why not:    not computed: {missing}"]
     status, result, _ = suite.run_check(argv)
     assert (status, result["explanation"], result["explanation_missing"]) == (1, None, missing)
+
+
+@pytest.mark.parametrize(("describe", "words"), [
+    ((("objective", 'Pmax=? [ F "goal" ] [reach]'),), 'F "goal"'),
+    ((("objective", '"r": P>=1 [ !"bad"  U "goal" ] [reach_avoid]'),), '!"bad" U "goal"'),
+    ((("property", '"rec": Pmax=? [ G F "goal" ]'), ("objective", 'LTL (G (F "goal"))')),
+     'G F "goal"'),
+    ((("objective", 'LTL (G (F "goal"))'),), '(G (F "goal"))'),
+    ((("objective", "automaton gf.hoa"),), "the automaton gf.hoa"),
+    ((("objective", "parity x=3 ? 2 : 1"),), "the parity objective of the priorities x=3 ? 2 : 1"),
+    ((("objective", "reach s10 avoiding s3 [reach_avoid]"),), "reach s10 avoiding s3"),
+    ((), "the parity objective of the file"),
+])
+def test_objective_words(describe: tuple, words: str) -> None:
+    assert objective_words(describe) == words
