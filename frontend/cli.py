@@ -32,6 +32,7 @@ from symbolic.certificate import Certificate, check_certificate
 from symbolic.certificate_data import FORMAT as CERTIFICATE_FORMAT, DataError, from_plain, to_plain
 from symbolic.cobuchi import normalised
 from symbolic.compile import SymbolicPomdp, compile_explicit
+from symbolic.explain import explain_no as symbolic_explain
 from symbolic.antichain import OverBudget
 from symbolic.solver import LAYOUTS
 from symbolic.support_controller import LazyController
@@ -279,30 +280,37 @@ def _check_witness(loaded: Loaded | SymbolicLoaded, solution: Solution,
 
 
 EXPLAIN_STATES = 100_000
-"""The BDD engine's NO is explained on the model built state by state, up to this many
-states (and ``--max-states``)."""
+"""The BDD engine's NO is explained on the model built state by state (as the explicit
+engine explains it) up to this many states (and ``--max-states``), on BDDs beyond."""
 
 
 def _explanation(loaded: Loaded | SymbolicLoaded, args: argparse.Namespace,
-                 solution: Solution, display: ProgressDisplay
-                 ) -> tuple[dict[str, Any] | None, str | None]:
-    """The explanation of a NO (``explicit.explain.explain_no``) on the parity POMDP built
-    state by state (for a model on BDDs, built again, bounded by EXPLAIN_STATES), or None and
-    why it was not computed; (None, None) on YES."""
+                 solution: Solution, display: ProgressDisplay) -> dict[str, Any] | None:
+    """The explanation of a NO (``explicit.explain.explain_no`` on the parity POMDP state by
+    state; for a model on BDDs of more than EXPLAIN_STATES states,
+    ``symbolic.explain.explain_no``); None on YES."""
     if solution.verdict:
-        return None, None
+        return None
     display.update("explain", solution.stats)
+    product = "automaton_states" in loaded.info
     if not isinstance(loaded, Loaded):
+        m = loaded.pomdp
         bound = min(args.max_states or EXPLAIN_STATES, EXPLAIN_STATES)
         try:
+            if m.enc.bdd.count(m.states, nvars=len(m.enc.vars(m.state))) > bound:
+                raise StateLimitReached("explained on BDDs")
             loaded = load_model(argparse.Namespace(**dict(vars(args), max_states=bound)))
         except StateLimitReached:
-            return None, (f"the model has more than {bound} states; the explanation is "
-                          "computed state by state")
+            return symbolic_explain(m, _objective_text(loaded, args),
+                                    _model_state if product else str)
     g = loaded.pomdp
-    names = ([name.split(" | ", 1)[0] for name in g.states]     # product state: "s | q"
-             if "automaton_states" in loaded.info else None)
-    return explain_no(g, _objective_text(loaded, args), sink_index(loaded), names), None
+    names = [_model_state(name) for name in g.states] if product else None
+    return explain_no(g, _objective_text(loaded, args), sink_index(loaded), names)
+
+
+def _model_state(name: str) -> str:
+    """The model's state of a product state named ``s | q``."""
+    return name.split(" | ", 1)[0]
 
 
 def _objective_text(loaded: Loaded | SymbolicLoaded, args: argparse.Namespace) -> str:
@@ -364,8 +372,7 @@ SYMBOLIC_KEYS = ("layout", "bdd_backend", "bdd_vars", "bdd_peak_nodes", "bdd_fin
 
 def result_object(loaded: Loaded, args: argparse.Namespace, solution: Solution,
                   checked: bool | None, times: dict[str, float],
-                  explanation: tuple[dict[str, Any] | None, str | None] = (None, None)
-                  ) -> dict[str, Any]:
+                  explanation: dict[str, Any] | None = None) -> dict[str, Any]:
     """The ``--json`` object; its keys are documented in the README."""
     stats = solution.stats
     result = {
@@ -375,7 +382,7 @@ def result_object(loaded: Loaded, args: argparse.Namespace, solution: Solution,
         "method": solution.method,
         "verdict": solution.verdict,
         "why": verdict_reason(solution.verdict, _objective_text(loaded, args)),
-        "explanation": explanation[0],
+        "explanation": explanation,
         "states": loaded.info.get("states", stats["states"]),
         "sink": has_sink(loaded),
         "parity_states": stats["states"],
@@ -390,8 +397,6 @@ def result_object(loaded: Loaded, args: argparse.Namespace, solution: Solution,
         "times_s": {phase: round(t, 6) for phase, t in times.items()},
         "peak_rss_mb": round(peak_resident_mb(), 1),
     }
-    if explanation[1] is not None:
-        result["explanation_missing"] = explanation[1]
     if args.engine == "symbolic":
         result.update({key: stats[key] for key in SYMBOLIC_KEYS})
         for key in ("antichain", "antichain_given_up"):
@@ -403,7 +408,7 @@ def result_object(loaded: Loaded, args: argparse.Namespace, solution: Solution,
 
 def _report(loaded: Loaded, file: str, solution: Solution, check_message: str,
             times: dict[str, float], args: argparse.Namespace,
-            explanation: tuple[dict[str, Any] | None, str | None] = (None, None)) -> str:
+            explanation: dict[str, Any] | None = None) -> str:
     stats = solution.stats
     verdict = ("YES: a finite-memory controller wins almost surely" if solution.verdict
                else "NO: no finite-memory controller wins almost surely")
@@ -428,7 +433,7 @@ def _report(loaded: Loaded, file: str, solution: Solution, check_message: str,
                      f"reachable, not listed); {check_message}")
     if getattr(solution, "certificate", None) is not None and args.certificate:
         lines.append(f"certificate: written to {args.certificate}")
-    lines += [f"why not:    {line}" for line in explanation_lines(*explanation)]
+    lines += [f"why not:    {line}" for line in explanation_lines(explanation)]
     lines.append("time:       " + ", ".join(f"{phase} {t:.3f}s" for phase, t in times.items()))
     return "\n".join(lines)
 

@@ -82,8 +82,6 @@ def sizes_line(info: Mapping[str, Any], stats: Mapping[str, Any]) -> str:
     return ", ".join(parts)
 
 
-def explanation_lines(explanation: Mapping[str, Any] | None, missing: str | None) -> list[str]:
-    """The ``why not:`` lines of a NO: the explanation's own lines, or why there is none."""
-    if explanation is None:
-        return [] if missing is None else [f"not computed: {missing}"]
-    return list(explanation["text"])
+def explanation_lines(explanation: Mapping[str, Any] | None) -> list[str]:
+    """The ``why not:`` lines of a NO: the explanation's own lines (none on YES)."""
+    return [] if explanation is None else list(explanation["text"])

@@ -30,6 +30,9 @@ import pytest
 import test_symbolic_prism as suite
 from explicit.objective import SINK
 from explicit.explain import explain_no, sure_losses
+from symbolic.compile import compile_explicit
+from symbolic.explain import explain_no as symbolic_explain
+from symbolic.explain import sure_losses as symbolic_sure_losses
 from explicit.solver import solve
 from frontend.cli import _parser, main
 from frontend.ir import ExplicitPomdp
@@ -88,8 +91,9 @@ def starting_from(g: ExplicitPomdp, belief: frozenset[int]) -> ExplicitPomdp:
         successors=g.successors + (tuple(belief for _ in g.actions),))
 
 
-def replay(argv: list[str], explanation: dict) -> None:
-    """The checks of the module docstring, on the model ``argv`` names."""
+def replay(argv: list[str], explanation: dict, ordered: bool = True) -> None:
+    """The checks of the module docstring, on the model ``argv`` names (``ordered``: the
+    belief's states in the explicit builder's order, else as a set)."""
     loaded = load_model(_parser().parse_args(["check", *argv]))
     g, model = loaded.pomdp, loaded.model
     product = "automaton_states" in loaded.info
@@ -105,7 +109,7 @@ def replay(argv: list[str], explanation: dict) -> None:
                            == step["observation"])
         assert belief, step
     shown = list(dict.fromkeys(names[s] for s in sorted(belief)))
-    assert shown == explanation["belief"]
+    assert shown == explanation["belief"] if ordered else set(shown) == set(explanation["belief"])
     assert all(s < model.num_states for s in belief)
     assert not any(SINK in name for name in explanation["belief"])
     assert set(explanation["lost_states"]) <= set(explanation["belief"])
@@ -124,6 +128,12 @@ def test_no_explanation_replays_on_both_engines(case_id: str) -> None:
         assert symbolic["explanation"] == explicit["explanation"]
         for key in ("states", "sink", "parity_states", "choices", "observations", "why"):
             assert symbolic[key] == explicit[key], key
+        # beyond --max-states (and 100,000 states) the BDD engine explains on BDDs
+        status, bdd, _ = suite.run_check([*argv, "--engine", "symbolic", "--max-states", "1"])
+        replay(argv, bdd["explanation"], ordered=False)
+        assert len(bdd["explanation"]["steps"]) == len(explicit["explanation"]["steps"])
+        assert bdd["explanation"]["belief_states"] == len(bdd["explanation"]["belief"]) or \
+            "automaton_states" in explicit
 
 
 def _text(argv: list[str]) -> list[str]:
@@ -232,6 +242,9 @@ def test_sure_losses_of_a_parity_objective() -> None:
         "t": (1, "z", {"x": {"r"}, "y": {"r"}}),
     }, ("x", "y"), "v")
     assert {g.states[s] for s in sure_losses(g)} == {"w", "r", "t"}
+    m = compile_explicit(g)
+    assert {m.name_of(code) for code in m.enc.rows(symbolic_sure_losses(m), list(m.state))} \
+        == {"w", "r", "t"}
     assert explain_no(g, "the objective")["text"] == [
         "the initial belief {v} is losing",
         "after x -> z: the belief is {u; w}, and no continuation from w satisfies the objective"]
@@ -245,16 +258,32 @@ def test_the_search_says_where_it_stopped() -> None:
         "stopped there)"]}
 
 
-def test_bdd_engine_says_why_there_is_no_explanation() -> None:
-    """The BDD engine explains on the model built state by state, within --max-states (and
-    100,000 states): beyond, the report and the JSON say so."""
+def test_bdd_explanation_beyond_the_bound() -> None:
+    """Beyond --max-states (and 100,000 states) the BDD engine explains on BDDs: here the
+    explicit explanation, with the size of the belief."""
     argv = [str(suite.PRISM / "unknown_grid4_slip.prism"), "--props",
-            str(suite.PRISM / "unknown_grid.props"), "--engine", "symbolic", "--max-states", "10"]
-    missing = "the model has more than 10 states; the explanation is computed state by state"
-    assert [line for line in _text(argv) if line.startswith("why not:")] == [
-        f"why not:    not computed: {missing}"]
-    status, result, _ = suite.run_check(argv)
-    assert (status, result["explanation"], result["explanation_missing"]) == (1, None, missing)
+            str(suite.PRISM / "unknown_grid.props"), "--engine", "symbolic"]
+    _, listed, _ = suite.run_check(argv)
+    _, bdd, _ = suite.run_check([*argv, "--max-states", "10"])
+    assert bdd["explanation"] == dict(listed["explanation"], belief_states=1)
+    assert [line for line in _text([*argv, "--max-states", "10"])
+            if line.startswith("why not:")] == SLIP_WHY_NOT
+
+
+def test_bdd_explanation_names_at_most_100_states() -> None:
+    """A belief of 150 states: the first 100 named, and the size."""
+    rows = {"s0": (1, "z0", {"x": {f"h{i:03}" for i in range(150)}})}
+    rows.update({f"h{i:03}": (1 if i == 149 else 0, "z1", {"x": {f"h{i:03}"}})
+                 for i in range(150)})
+    g = _pomdp(rows, ("x",), "s0")
+    listed = explain_no(g, "the objective")
+    bdd = symbolic_explain(compile_explicit(g), "the objective")
+    assert listed["steps"] == bdd["steps"] == [{"action": "x", "observation": "z1"}]
+    assert listed["lost_states"] == bdd["lost_states"] == ["h149"]
+    assert bdd["belief"] == [f"h{i:03}" for i in range(100)] and bdd["belief_states"] == 150
+    assert bdd["text"][1] == (
+        "after x -> z1: the belief is {" + "; ".join(f"h{i:03}" for i in range(100))
+        + "; ... (150 states in all)}, and no continuation from h149 satisfies the objective")
 
 
 @pytest.mark.parametrize(("describe", "words"), [
