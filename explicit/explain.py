@@ -9,7 +9,8 @@
   nothing wins, because it holds a state from which *no path at all* satisfies the objective
   (:func:`sure_losses`); the sink of disabled actions is never used.  A belief support B is
   lost as soon as one of its states is: the state has positive probability, and no
-  continuation from it wins.  It reads only the parity POMDP, so both engines use it.
+  continuation from it wins.  It reads only the parity POMDP, so both engines use it (the BDD
+  engine, on models too large to list, its twin ``symbolic/explain.py``).
 """
 
 from __future__ import annotations
@@ -20,9 +21,8 @@ from typing import Any
 
 from frontend.ir import ExplicitPomdp
 
-from .controller import set_name
 from .fixpoints import Region
-from .product import IDENTITY, BeliefObservationPomdp
+from .product import BeliefObservationPomdp
 
 
 def _observation_name(g: ExplicitPomdp, gh: BeliefObservationPomdp, o: int) -> str:
