@@ -101,16 +101,17 @@ def replay(argv: list[str], explanation: dict, ordered: bool = True) -> None:
     belief = frozenset({g.initial})
     for step in explanation["steps"]:
         a = g.actions.index(step["action"])
-        for s in belief:
-            assert s < model.num_states and model.transitions[s][a], (step, g.states[s])
-        assert step["observation"] in model.observations
+        if model is not None:               # a PPS file has every action everywhere
+            for s in belief:
+                assert s < model.num_states and model.transitions[s][a], (step, g.states[s])
+        assert step["observation"] in (model or g).observations
         after = {t for s in belief for t in g.successors[s][a]}
         belief = frozenset(t for t in after if g.observations[g.observation[t]]
                            == step["observation"])
         assert belief, step
     shown = list(dict.fromkeys(names[s] for s in sorted(belief)))
     assert shown == explanation["belief"] if ordered else set(shown) == set(explanation["belief"])
-    assert all(s < model.num_states for s in belief)
+    assert all(s < (model or g).num_states for s in belief)
     assert not any(SINK in name for name in explanation["belief"])
     assert set(explanation["lost_states"]) <= set(explanation["belief"])
     assert solve(starting_from(g, belief), extract=False).verdict is False
@@ -134,6 +135,26 @@ def test_no_explanation_replays_on_both_engines(case_id: str) -> None:
         assert len(bdd["explanation"]["steps"]) == len(explicit["explanation"]["steps"])
         assert bdd["explanation"]["belief_states"] == len(bdd["explanation"]["belief"]) or \
             "automaton_states" in explicit
+
+
+PPS_NO = ("models/pps/world_redrawn.txt", "pps-icra15/Maze3/maze3Aut5.txt",
+          "pps-icra15/Hallway2/hallway2Aut2.txt",
+          "pps-icra15/Cheese maze 23 states/cheese_maze_problem_hard_spawn.txt")
+"""The NO answers on PPS files of the suite (the authors' files of tests/test_case_studies.py
+and the bundled example): the general pipeline and the Buchi fast path without a sink."""
+
+
+@pytest.mark.parametrize("file", PPS_NO)
+def test_no_explanation_replays_on_pps_files(file: str) -> None:
+    path = (suite.ROOT / file if file.startswith("models/")
+            else suite.ROOT.parent / "shared" / "external-models" / file)
+    if not path.exists():
+        pytest.skip("shared/external-models not found next to the repository")
+    status, explicit, _ = suite.run_check([str(path)])
+    assert (status, explicit["verdict"], explicit["sink"]) == (1, False, False)
+    replay([str(path)], explicit["explanation"])
+    status, symbolic, _ = suite.run_check([str(path), "--engine", "symbolic"])
+    assert symbolic["explanation"] == explicit["explanation"]
 
 
 def _text(argv: list[str]) -> list[str]:
