@@ -40,7 +40,8 @@ from frontend.loading import load_model
 from frontend.report import objective_words
 
 NO_CASES = (
-    "hallway2-sequencing", "cheese23-hard", "RS4_2_3", "RS4_2_3-props", "unknown_grid4_slip",
+    "hallway2-sequencing", "mazeC-recurrence_avoid", "cheese23-hard", "RS4_2_3", "RS4_3_3",
+    "RS4_2_3-props", "unknown_grid4_slip",
     "unknown_grid 3 --slip 0.1", "unknown_grid 4 --slip 0.1", "unknown_grid 6 --slip 0.1",
     "corridor-ltl-avoid-walls",
     "prism-examples-pomdps/crypt/crypt3.prism[]Pmax=? [ F correct=1 ]",
@@ -66,7 +67,8 @@ NO_CASES = (
     "storm-testfiles-pomdp/refuel.prism[N=4]Pmax=? [ \"notbad\" U \"goal\" ]",
     "storm-testfiles-pomdp/refuel.prism[N=5]Pmax=? [ \"notbad\" U \"goal\" ]",
 )
-"""The NO cases of the suite (measured: every other case that is not slow answers YES)."""
+"""The NO cases of the suite that are not slow (tests/test_symbolic_prism.py checks that every
+other one answers YES)."""
 
 
 def _argv(case_id: str, workdir: Path) -> list[str]:

@@ -279,6 +279,9 @@ def test_symbolic_engine_gives_the_explicit_result(case_id: str, layout: str, tm
     external = request.getfixturevalue("external_models") if case.where == "external" else None
     argv = case_argv(case, external, tmp_path)
     expected = _explicit(case, argv)
+    if not expected["verdict"] and not case.slow:   # its explanation is replayed there
+        from test_explanations import NO_CASES
+        assert case_id in NO_CASES
     fast = expected["method"] in FAST
     symbolic = [*argv, "--engine", "symbolic"]
     if layout in ("sets", "antichain") and expected["method"] == "general":
