@@ -11,7 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from enum import Enum
 
-from frontend.ir import ExplicitPomdp
+from almostsure.frontend.ir import ExplicitPomdp
 
 from .masks import MaskPomdp, mask_of
 

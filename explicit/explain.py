@@ -19,7 +19,7 @@ from collections import deque
 from collections.abc import Sequence
 from typing import Any
 
-from frontend.ir import ExplicitPomdp
+from almostsure.frontend.ir import ExplicitPomdp
 
 from .fixpoints import Region
 from .product import BeliefObservationPomdp

@@ -11,7 +11,7 @@ from contextlib import contextmanager
 from dataclasses import dataclass, field
 from typing import Callable, Iterator
 
-from frontend.ir import Controller, ExplicitPomdp
+from almostsure.frontend.ir import Controller, ExplicitPomdp
 
 from .cobuchi import (PriorityClass, classify, cobuchi_as_is, normalise, parity_to_cobuchi,
                       reduced_size, to_mask_pomdp)

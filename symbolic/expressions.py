@@ -24,9 +24,9 @@ from dataclasses import dataclass
 from itertools import product
 from typing import Any
 
-from frontend.errors import InputError
-from frontend.prism_ast import Binary, Call, Expr, Ite, LabelRef, Literal, Name, Pos, Unary
-from frontend.prism_semantics import (ARITHMETIC, COMPARISON, EvalError, Semantics, Var,
+from almostsure.frontend.errors import InputError
+from almostsure.frontend.prism_ast import Binary, Call, Expr, Ite, LabelRef, Literal, Name, Pos, Unary
+from almostsure.frontend.prism_semantics import (ARITHMETIC, COMPARISON, EvalError, Semantics, Var,
                                       arithmetic_type, call_spec, ite_type, literal)
 
 from . import ops

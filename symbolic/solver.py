@@ -15,9 +15,9 @@ from contextlib import contextmanager
 from dataclasses import dataclass, field
 from typing import Any
 
-from explicit.cobuchi import PriorityClass, classify, reduced_count
-from explicit.methods import NotApplicable, choose_method
-from frontend.ir import Controller, ExplicitPomdp
+from almostsure.explicit.cobuchi import PriorityClass, classify, reduced_count
+from almostsure.explicit.methods import NotApplicable, choose_method
+from almostsure.frontend.ir import Controller, ExplicitPomdp
 
 from . import backend, ops
 from .backend import Bdd

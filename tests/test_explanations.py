@@ -28,16 +28,16 @@ from pathlib import Path
 import pytest
 
 import test_symbolic_prism as suite
-from explicit.objective import SINK
-from explicit.explain import explain_no, sure_losses
-from symbolic.compile import compile_explicit
-from symbolic.explain import explain_no as symbolic_explain
-from symbolic.explain import sure_losses as symbolic_sure_losses
-from explicit.solver import solve
-from frontend.cli import _parser, main
-from frontend.ir import ExplicitPomdp
-from frontend.loading import load_model
-from frontend.report import objective_words
+from almostsure.explicit.objective import SINK
+from almostsure.explicit.explain import explain_no, sure_losses
+from almostsure.symbolic.compile import compile_explicit
+from almostsure.symbolic.explain import explain_no as symbolic_explain
+from almostsure.symbolic.explain import sure_losses as symbolic_sure_losses
+from almostsure.explicit.solver import solve
+from almostsure.cli import _parser, main
+from almostsure.frontend.ir import ExplicitPomdp
+from almostsure.loading import load_model
+from almostsure.frontend.report import objective_words
 
 NO_CASES = (
     "hallway2-sequencing", "mazeC-recurrence_avoid", "cheese23-hard", "RS4_2_3", "RS4_3_3",

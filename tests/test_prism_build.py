@@ -10,10 +10,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from conftest import external_models_dir
-from explicit.prism_build import BuildResult, build_explicit, parse_constants
-from frontend.errors import InputError
-from frontend.ir import ExplicitModel
-from frontend.prism_parser import parse_program, read_program
+from almostsure.explicit.prism_build import BuildResult, build_explicit, parse_constants
+from almostsure.frontend.errors import InputError
+from almostsure.frontend.ir import ExplicitModel
+from almostsure.frontend.prism_parser import parse_program, read_program
 
 K2T3 = "K=2,T=3"
 
@@ -789,7 +789,7 @@ endmodule
 @pytest.mark.parametrize("engine", ["explicit", "symbolic"])
 def test_modulo_in_a_formula_a_property_uses(tmp_path: Path, capsys, engine: str) -> None:
     """``formula r = x % 3`` in ``G r != 3``: -3 % 3 is 3 (Storm), reached from x = -4."""
-    from frontend.cli import main
+    from almostsure.cli import main
     path = tmp_path / "m.prism"
     path.write_text("pomdp\nobservables o endobservables\nformula r = x % 3;\nmodule m\n"
                     "  x : [-4..6] init -4;\n  o : [0..1] init 0;\n  [a] x < 6 -> (x'=x+1);\n"

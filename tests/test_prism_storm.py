@@ -33,12 +33,12 @@ from pathlib import Path
 
 import pytest
 
-from explicit.prism_build import build_explicit, parse_constants
-from frontend.cli import main
-from frontend.drn import read_drn
-from frontend.errors import InputError
-from frontend.ir import ExplicitModel
-from frontend.prism_parser import parse_program, read_program
+from almostsure.explicit.prism_build import build_explicit, parse_constants
+from almostsure.cli import main
+from almostsure.frontend.drn import read_drn
+from almostsure.frontend.errors import InputError
+from almostsure.frontend.ir import ExplicitModel
+from almostsure.frontend.prism_parser import parse_program, read_program
 from test_prism_build import (EXPECTED, LARGER, MODULO_ERRORS, REFUSED, ROVER, STORM_DIALECT,
                               SYNC, _MODULO_MODEL)
 

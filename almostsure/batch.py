@@ -22,10 +22,10 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from .errors import InputError
+from almostsure.frontend.errors import InputError
 from .loading import printed_warnings
-from .outputs import OUTPUT_OPTIONS as _OUTPUTS
-from .props import read_properties
+from almostsure.frontend.outputs import OUTPUT_OPTIONS as _OUTPUTS
+from almostsure.frontend.props import read_properties
 
 # Exit statuses from the best to the worst answer.
 _SEVERITY = (0, 1, 3, 2)

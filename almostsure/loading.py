@@ -15,30 +15,30 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
-from explicit.cobuchi import normalise
-from explicit.ltl_product import automaton_product, letter_of
-from explicit.objective import (Objective, apply_objective, classify, state_priorities,
+from almostsure.explicit.cobuchi import normalise
+from almostsure.explicit.ltl_product import automaton_product, letter_of
+from almostsure.explicit.objective import (Objective, apply_objective, classify, state_priorities,
                                 states_satisfying, with_priorities)
-from explicit.prism_build import build_explicit, parse_constants
-from explicit.solver import fast_path
+from almostsure.explicit.prism_build import build_explicit, parse_constants
+from almostsure.explicit.solver import fast_path
 
-from .automata.cleanup import minimize
-from .automata.hoa import read_hoa
-from .automata.zielonka import to_parity
-from .cassandra import read_cassandra
-from .drn import read_drn
-from .errors import InputError, print_warnings
-from .limits import positive_integer
-from .ir import Automaton, ExplicitModel, ExplicitPomdp
-from .ltl.translate import atom_expressions, atoms, translate
-from .pps import read_pps
-from .prism_ast import Expr
-from .prism_parser import read_program
-from .prism_semantics import model_formulas
-from .props import Atom, Formula, Property, parse_ltl, parse_property, probability_reading, \
+from almostsure.frontend.automata.cleanup import minimize
+from almostsure.frontend.automata.hoa import read_hoa
+from almostsure.frontend.automata.zielonka import to_parity
+from almostsure.frontend.cassandra import read_cassandra
+from almostsure.frontend.drn import read_drn
+from almostsure.frontend.errors import InputError, print_warnings
+from almostsure.frontend.limits import positive_integer
+from almostsure.frontend.ir import Automaton, ExplicitModel, ExplicitPomdp
+from almostsure.frontend.ltl.translate import atom_expressions, atoms, translate
+from almostsure.frontend.pps import read_pps
+from almostsure.frontend.prism_ast import Expr
+from almostsure.frontend.prism_parser import read_program
+from almostsure.frontend.prism_semantics import model_formulas
+from almostsure.frontend.props import Atom, Formula, Property, parse_ltl, parse_property, probability_reading, \
     read_properties, select_property, show
-from .spot_backend import spot_translate
-from .textfile import listing
+from almostsure.frontend.spot_backend import spot_translate
+from almostsure.frontend.textfile import listing
 
 PRISM_SUFFIXES = (".prism", ".nm", ".pm")
 

@@ -21,40 +21,40 @@ from pathlib import Path
 from collections.abc import Sequence
 from typing import Any
 
-from explicit.check import check_controller
-from explicit.explain import explain_no, shield
-from explicit.simulate import simulate, witnessed
-from explicit.methods import METHODS, NotApplicable
-from explicit.solver import Solution, solve
-from symbolic import solver as symbolic_solver
-from symbolic.backend import counting_nodes
-from symbolic.certificate import Certificate, check_certificate
-from symbolic.certificate_data import FORMAT as CERTIFICATE_FORMAT, DataError, from_plain, to_plain
-from symbolic.cobuchi import normalised
-from symbolic.compile import SymbolicPomdp, compile_explicit
-from symbolic.explain import explain_no as symbolic_explain
-from symbolic.antichain import OverBudget
-from symbolic.solver import LAYOUTS
-from symbolic.support_controller import LazyController
+from almostsure.explicit.check import check_controller
+from almostsure.explicit.explain import explain_no, shield
+from almostsure.explicit.simulate import simulate, witnessed
+from almostsure.explicit.methods import METHODS, NotApplicable
+from almostsure.explicit.solver import Solution, solve
+from almostsure.symbolic import solver as symbolic_solver
+from almostsure.symbolic.backend import counting_nodes
+from almostsure.symbolic.certificate import Certificate, check_certificate
+from almostsure.symbolic.certificate_data import FORMAT as CERTIFICATE_FORMAT, DataError, from_plain, to_plain
+from almostsure.symbolic.cobuchi import normalised
+from almostsure.symbolic.compile import SymbolicPomdp, compile_explicit
+from almostsure.symbolic.explain import explain_no as symbolic_explain
+from almostsure.symbolic.antichain import OverBudget
+from almostsure.symbolic.solver import LAYOUTS
+from almostsure.symbolic.support_controller import LazyController
 
 from .batch import check_each, properties_to_check
-from .controller_dot import controller_to_dot
-from .controller_json import controller_text, read_controller, read_json_object
-from .errors import InputError
-from .exits import (EXIT_ERROR, EXIT_INTERNAL, EXIT_LIMIT, EXIT_NOT_WINNING, EXIT_WINNING,
+from almostsure.frontend.controller_dot import controller_to_dot
+from almostsure.frontend.controller_json import controller_text, read_controller, read_json_object
+from almostsure.frontend.errors import InputError
+from almostsure.frontend.exits import (EXIT_ERROR, EXIT_INTERNAL, EXIT_LIMIT, EXIT_NOT_WINNING, EXIT_WINNING,
                     run_command)
-from .limits import (LimitReached, Limits, StateLimitReached, add_limit_arguments,
+from almostsure.frontend.limits import (LimitReached, Limits, StateLimitReached, add_limit_arguments,
                      peak_resident_mb, positive_integer)
-from .outputs import OutputSet, command_files
+from almostsure.frontend.outputs import OutputSet, command_files
 from .loading import PRISM_SUFFIXES, Loaded, add_model_arguments, load_model
 from .loading_symbolic import SymbolicLoaded, load_symbolic
 from .progress import ProgressDisplay
-from .report import (explanation_lines, method_line, objective_words, sizes_line,
+from almostsure.frontend.report import (explanation_lines, method_line, objective_words, sizes_line,
                      verdict_reason)
-from .automata.hoa import write_hoa
-from .ltl.translate import translate
-from .props import parse_ltl, show
-from .spot_backend import spot_translate
+from almostsure.frontend.automata.hoa import write_hoa
+from almostsure.frontend.ltl.translate import translate
+from almostsure.frontend.props import parse_ltl, show
+from almostsure.frontend.spot_backend import spot_translate
 
 __all__ = ["EXIT_ERROR", "EXIT_INTERNAL", "EXIT_LIMIT", "EXIT_NOT_WINNING", "EXIT_WINNING",
            "main"]
