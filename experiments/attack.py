@@ -445,7 +445,7 @@ def execute(case: Case, template: Path, work: Path) -> Result:
     before_in, before_out = checksums(inputs), checksums(out)
     argv = [part.replace("{in}", str(inputs)).replace("{out}", str(out)) for part in run.argv]
     env = dict(os.environ, PYTHONHASHSEED="0", **run.env)
-    command = [sys.executable, "-m", "frontend.cli"]
+    command = [sys.executable, "-m", "almostsure"]
     stdout = open(run.stdout_to, "wb") if run.stdout_to else subprocess.PIPE
     began = time.perf_counter()
     procs = [subprocess.Popen([*command, *argv], cwd=ROOT, env=env, stdout=stdout,
@@ -664,7 +664,7 @@ def make_template(work: Path) -> Path:
     (inputs / "bad.txt").write_text("NAME: [x] #\nFOO: [] #\n", encoding="utf-8")
     (inputs / "goal.props").write_text(PROPS, encoding="utf-8")
     (inputs / "goal.hoa").write_text(HOA, encoding="utf-8")
-    done = subprocess.run([sys.executable, "-m", "frontend.cli", "check", str(YES), "--quiet",
+    done = subprocess.run([sys.executable, "-m", "almostsure", "check", str(YES), "--quiet",
                            "--controller", str(inputs / "c.json")], cwd=ROOT, capture_output=True,
                           text=True)
     assert done.returncode == 0, done.stderr

@@ -35,16 +35,16 @@ import dataclasses
 from pathlib import Path
 from typing import Mapping
 
-from frontend.automata.cleanup import universal_states
-from frontend.automata.parity import are_equivalent
-from frontend.errors import InputError
-from frontend.ir import Automaton
-from frontend.ltl.translate import atom_expressions, translate
-from frontend.prism_ast import Expr, LabelRef, Module, Program
-from frontend.prism_parser import parse_program
-from frontend.prism_semantics import map_expr
-from frontend.props import Formula, read_properties, select_property, show, show_expr
-from frontend.textfile import read_text
+from almostsure.frontend.automata.cleanup import universal_states
+from almostsure.frontend.automata.parity import are_equivalent
+from almostsure.frontend.errors import InputError
+from almostsure.frontend.ir import Automaton
+from almostsure.frontend.ltl.translate import atom_expressions, translate
+from almostsure.frontend.prism_ast import Expr, LabelRef, Module, Program
+from almostsure.frontend.prism_parser import parse_program
+from almostsure.frontend.prism_semantics import map_expr
+from almostsure.frontend.props import Formula, read_properties, select_property, show, show_expr
+from almostsure.frontend.textfile import read_text
 
 ACCEPT = "accept"
 REACH_ACCEPT = f'Pmax=? [ F "{ACCEPT}" ]'

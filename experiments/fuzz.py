@@ -35,7 +35,7 @@ from typing import Any
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
-sys.path[:0] = [str(ROOT), str(ROOT / "tests"), str(HERE)]
+sys.path[:0] = [str(ROOT / "tests"), str(HERE)]
 
 from differential import storm_available  # noqa: E402
 from runner import make_executor  # noqa: E402
@@ -62,7 +62,7 @@ def run_case(seed: int, storm_every: int, index: int) -> dict[str, Any]:
     """One case in a worker: :func:`differential.check_case` as a dict, or a timeout (after
     :data:`CASE_SECONDS`, where the worker runs the case in its main thread; Dask's worker
     threads cannot take a signal, so there the case runs unlimited)."""
-    sys.path[:0] = [p for p in (str(ROOT), str(ROOT / "tests")) if p not in sys.path]
+    sys.path[:0] = [p for p in (str(ROOT / "tests"),) if p not in sys.path]
     from differential import check_case  # noqa: PLC0415 - on a Dask worker, after the path
 
     alarm = threading.current_thread() is threading.main_thread()

@@ -21,14 +21,13 @@ import time
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
-sys.path.insert(0, str(HERE.parent))
 
-from frontend.automata.hoa import write_hoa  # noqa: E402
-from frontend.prism_ast import Name, Pos  # noqa: E402
-from frontend.props import (And, Atom, BoolConst, Eventually, Formula, Globally, Iff,  # noqa: E402
+from almostsure.frontend.automata.hoa import write_hoa  # noqa: E402
+from almostsure.frontend.prism_ast import Name, Pos  # noqa: E402
+from almostsure.frontend.props import (And, Atom, BoolConst, Eventually, Formula, Globally, Iff,  # noqa: E402
                             Implies, Next, Not, Or, Release, StrongRelease, Until, WeakUntil,
                             Xor, parse_ltl, show_expr)
-from frontend.ltl.translate import translate  # noqa: E402
+from almostsure.frontend.ltl.translate import translate  # noqa: E402
 
 RESULTS = HERE / "results"
 COLUMNS = ["name", "formula", "states", "priorities", "time_s", "spot_states", "spot_sets",

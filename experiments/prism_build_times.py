@@ -86,10 +86,9 @@ COLUMNS = ["file", "constants", "status", "states", "choices", "transitions", "o
 
 def measure_one(file: str, constants: str) -> dict[str, object]:
     """Parse and build one instance with our builder and (if available) Storm."""
-    sys.path.insert(0, str(HERE.parent))
-    from explicit.prism_build import build_explicit, parse_constants
-    from frontend.errors import InputError
-    from frontend.prism_parser import parse_program, read_program
+    from almostsure.explicit.prism_build import build_explicit, parse_constants
+    from almostsure.frontend.errors import InputError
+    from almostsure.frontend.prism_parser import parse_program, read_program
 
     path = MODELS / file
     start = time.perf_counter()

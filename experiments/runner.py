@@ -199,7 +199,7 @@ def _failure(stderr: str, returncode: int) -> str:
 @functools.cache
 def cli_options() -> frozenset[str]:
     """The options ``almostsure check`` knows (read once per process from its --help)."""
-    proc = run_process([sys.executable, "-m", "frontend.cli", "check", "--help"],
+    proc = run_process([sys.executable, "-m", "almostsure", "check", "--help"],
                        timeout_s=60, ok_codes=(0,))
     return frozenset(word.strip("[],") for word in proc.stdout.split()
                      if word.startswith(("--", "[--")))
@@ -211,7 +211,7 @@ def check_command(job: Job) -> list[str]:
     ``--engine explicit`` is left out while the tool has no ``--engine`` option (the explicit
     engine is then the only one); any other engine or layout is always passed.
     """
-    command = [sys.executable, "-m", "frontend.cli", "check", str(job.model), *job.args,
+    command = [sys.executable, "-m", "almostsure", "check", str(job.model), *job.args,
                "--json", "--quiet", "--timeout", f"{job.timeout_s:g}"]
     if job.memory_mb is not None:
         command += ["--max-memory", str(job.memory_mb)]

@@ -50,7 +50,7 @@ from typing import NamedTuple
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
-sys.path[:0] = [str(ROOT), str(ROOT / "tests")]
+sys.path[:0] = [str(ROOT / "tests")]
 
 from test_storm_table1 import TABLE1_ROWS, storm_input, storm_row  # noqa: E402
 from test_storm_verdicts import (CAV21_STORM_LOG, REFUSED, ROWS, TIMEOUT,  # noqa: E402

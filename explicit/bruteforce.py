@@ -22,8 +22,8 @@ from __future__ import annotations
 from collections.abc import Iterable, Iterator, Sequence
 from itertools import combinations, islice, product
 
-from explicit.check import check_controller
-from frontend.ir import Controller, ExplicitPomdp
+from almostsure.explicit.check import check_controller
+from almostsure.frontend.ir import Controller, ExplicitPomdp
 
 Update = dict[tuple[int, str, str], frozenset[int]]
 

@@ -18,7 +18,7 @@ from __future__ import annotations
 from collections.abc import Collection
 from dataclasses import dataclass
 
-from frontend.ir import Controller, ExplicitPomdp
+from almostsure.frontend.ir import Controller, ExplicitPomdp
 
 Config = tuple[str, int]
 """A configuration as reported to the user: (state name, node index)."""

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
-from frontend.ir import Controller, ExplicitPomdp
+from almostsure.frontend.ir import Controller, ExplicitPomdp
 
 from .fixpoints import Region
 from .masks import bits

@@ -15,7 +15,7 @@ from __future__ import annotations
 from collections import deque
 from typing import Any
 
-from frontend.ir import ExplicitPomdp
+from almostsure.frontend.ir import ExplicitPomdp
 
 from .controller import set_name
 from .fixpoints import Region

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 
-from frontend.ir import Automaton, ExplicitModel
+from almostsure.frontend.ir import Automaton, ExplicitModel
 
 
 def letter_of(model: ExplicitModel, ap_states: Mapping[str, frozenset[int]],

@@ -9,7 +9,7 @@ from __future__ import annotations
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
 
-from frontend.limits import check_states
+from almostsure.frontend.limits import check_states
 
 
 def bits(mask: int) -> Iterator[int]:

@@ -22,11 +22,11 @@ import operator
 from dataclasses import dataclass
 from typing import Callable, Mapping, Sequence
 
-from frontend.errors import InputError
-from frontend.ir import ExplicitModel, ExplicitPomdp
-from frontend.prism_ast import (Binary, Call, Constant, Expr, Ite, LabelRef, Literal, Name, Pos,
+from almostsure.frontend.errors import InputError
+from almostsure.frontend.ir import ExplicitModel, ExplicitPomdp
+from almostsure.frontend.prism_ast import (Binary, Call, Constant, Expr, Ite, LabelRef, Literal, Name, Pos,
                                 Unary)
-from frontend.props import (Atom, BoolConst, Eventually, Formula, Globally, Property, Until,
+from almostsure.frontend.props import (Atom, BoolConst, Eventually, Formula, Globally, Property, Until,
                             show_expr)
 
 Value = int | float | bool

@@ -42,11 +42,11 @@ from dataclasses import dataclass, field
 from pathlib import PurePath
 from typing import Any, Callable, Mapping
 
-from frontend.errors import InputError
-from frontend.ir import ExplicitModel
-from frontend.limits import check_states
-from frontend.prism_ast import Program
-from frontend.prism_semantics import (DEADLOCK, PROBABILITY_TOLERANCE, RUNTIME, UNLABELLED, Cmd,
+from almostsure.frontend.errors import InputError
+from almostsure.frontend.ir import ExplicitModel
+from almostsure.frontend.limits import check_states
+from almostsure.frontend.prism_ast import Program
+from almostsure.frontend.prism_semantics import (DEADLOCK, PROBABILITY_TOLERANCE, RUNTIME, UNLABELLED, Cmd,
                                       Code, EvalError, Semantics, Var, deadlock_warning,
                                       observation_text, probabilities_ok, show_value)
 

@@ -21,7 +21,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from frontend.limits import check_states
+from almostsure.frontend.limits import check_states
 
 from .cobuchi import CoBuchiPomdp
 from .masks import MaskPomdp, submasks

@@ -14,7 +14,7 @@ from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
 from typing import Sequence
 
-from frontend.ir import Controller, ExplicitPomdp
+from almostsure.frontend.ir import Controller, ExplicitPomdp
 
 
 @dataclass(frozen=True)

@@ -11,14 +11,14 @@ from contextlib import contextmanager
 from dataclasses import dataclass, field
 from typing import Callable, Iterator
 
-from frontend.ir import Controller, ExplicitPomdp
+from almostsure.frontend.ir import Controller, ExplicitPomdp
 
-from .cobuchi import (PriorityClass, classify, cobuchi_as_is, normalise, parity_to_cobuchi,
-                      reduced_size, to_mask_pomdp)
+from .cobuchi import cobuchi_as_is, parity_to_cobuchi, to_mask_pomdp
+from almostsure.frontend.priorities import PriorityClass, classify, normalise, reduced_size
 from .controller import guess_controller, support_controller, uniform_controller
 from .fixpoints import Region, almost_sure_reach, safe_region
 from .masks import MaskPomdp, mask_of
-from .methods import choose_method
+from almostsure.frontend.methods import choose_method
 from .product import BeliefObservationPomdp, guess_product, support_product
 
 

@@ -71,9 +71,9 @@ import os
 import re
 from pathlib import PurePath
 
-from frontend.errors import InputError, line_column
-from frontend.textfile import ascii_digits, bounded_int, quote, read_text
-from frontend.ir import ExplicitModel
+from almostsure.frontend.errors import InputError, line_column
+from almostsure.frontend.textfile import ascii_digits, bounded_int, quote, read_text
+from almostsure.frontend.ir import ExplicitModel
 
 RESERVED = frozenset(("discount", "values", "states", "actions", "observations", "T", "O", "R",
                       "uniform", "identity", "reward", "cost", "start", "include", "exclude",

@@ -31,9 +31,9 @@ import os
 import re
 from pathlib import PurePath
 
-from frontend.errors import InputError, line_column
-from frontend.textfile import quote, read_text
-from frontend.ir import ExplicitPomdp
+from almostsure.frontend.errors import InputError, line_column
+from almostsure.frontend.textfile import quote, read_text
+from almostsure.frontend.ir import ExplicitPomdp
 
 KEYWORDS = ("NAME", "OBSERVATIONS", "STATES", "ACTIONS", "TRANSITIONS")
 _KEYWORD_LIST = ", ".join(KEYWORDS)

@@ -33,9 +33,9 @@ from typing import Iterator
 from lark import Lark, Token, Transformer
 from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedInput, UnexpectedToken
 
-from frontend.errors import InputError, line_column
-from frontend.textfile import bounded_int, check_nesting, quote, read_text
-from frontend.prism_ast import (INT_LIMIT, Assignment, Binary, Branch, Call, Command,
+from almostsure.frontend.errors import InputError, line_column
+from almostsure.frontend.textfile import bounded_int, check_nesting, quote, read_text
+from almostsure.frontend.prism_ast import (INT_LIMIT, Assignment, Binary, Branch, Call, Command,
                                 Constant, Expr, Formula, Ite, Label, LabelRef, Literal, Module,
                                 Name, Observable, ObservableVariable, Pos, Program,
                                 RenamedModule, RewardItem, Rewards, Unary, Variable)

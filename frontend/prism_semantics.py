@@ -21,9 +21,9 @@ import re
 from dataclasses import dataclass, field, replace
 from typing import Any, Callable, Mapping
 
-from frontend.errors import InputError
-from frontend.textfile import quote
-from frontend.prism_ast import (Assignment, Binary, Branch, Call, Command, Expr, Ite, LabelRef,
+from almostsure.frontend.errors import InputError
+from almostsure.frontend.textfile import quote
+from almostsure.frontend.prism_ast import (Assignment, Binary, Branch, Call, Command, Expr, Ite, LabelRef,
                                 Literal, Module, Name, Pos, Program, RenamedModule, Unary,
                                 Variable)
 

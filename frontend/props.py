@@ -59,9 +59,9 @@ from typing import Any, ClassVar, Sequence, Union
 from lark import Lark, Token, Transformer, v_args
 from lark.exceptions import UnexpectedCharacters, UnexpectedToken, VisitError
 
-from frontend.errors import InputError, line_column
-from frontend.textfile import ascii_digits, bounded_int, check_nesting, quote, read_text
-from frontend.prism_ast import (INT_LIMIT, Binary, Call, Constant, Expr, Ite, LabelRef, Literal,
+from almostsure.frontend.errors import InputError, line_column
+from almostsure.frontend.textfile import ascii_digits, bounded_int, check_nesting, quote, read_text
+from almostsure.frontend.prism_ast import (INT_LIMIT, Binary, Call, Constant, Expr, Ite, LabelRef, Literal,
                                 Name, Pos, Unary)
 
 # --------------------------------------------------------------------------------- LTL tree

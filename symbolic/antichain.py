@@ -49,6 +49,7 @@ import time
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field, replace
 
+from .budget import OverBudget
 from . import ops
 from .backend import Bdd
 from .certificate import Block, Certificate
@@ -398,10 +399,6 @@ def _with_ancestors(blocks: list[Block], chosen: list[int]) -> tuple[Block, ...]
     number = {j: i for i, j in enumerate(order)}
     return tuple(replace(blocks[j], parent=None if blocks[j].parent is None
                          else number[blocks[j].parent]) for j in order)
-
-
-class OverBudget(Exception):
-    """The computation passed its deadline (``args[0]``: the statistics so far)."""
 
 
 def solve_antichain(m: SymbolicPomdp, target: Bdd, alive: Bdd, buchi: bool,

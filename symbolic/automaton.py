@@ -33,7 +33,7 @@ from collections.abc import Mapping, Sequence
 from functools import reduce
 from operator import or_
 
-from frontend.ir import Automaton
+from almostsure.frontend.ir import Automaton
 
 from . import bits, ops
 from .backend import Bdd

@@ -19,7 +19,7 @@ from typing import Any
 
 import dd.autoref as _autoref
 
-from frontend.limits import LimitReached
+from almostsure.frontend.limits import LimitReached
 
 try:
     import dd.cudd as _cudd

@@ -25,7 +25,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, replace
 
-from explicit.cobuchi import normalise
+from almostsure.frontend.priorities import normalise
 
 from . import bits, ops
 from .backend import Bdd

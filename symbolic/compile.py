@@ -11,7 +11,7 @@ from __future__ import annotations
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
 
-from frontend.ir import ExplicitModel, ExplicitPomdp
+from almostsure.frontend.ir import ExplicitModel, ExplicitPomdp
 
 from . import bits
 from .backend import Bdd, new_bdd

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
-from frontend.ir import Controller
+from almostsure.frontend.ir import Controller
 
 from . import bits, ops
 from .belief import BeliefPomdp

@@ -24,9 +24,9 @@ from dataclasses import dataclass
 from itertools import product
 from typing import Any
 
-from frontend.errors import InputError
-from frontend.prism_ast import Binary, Call, Expr, Ite, LabelRef, Literal, Name, Pos, Unary
-from frontend.prism_semantics import (ARITHMETIC, COMPARISON, EvalError, Semantics, Var,
+from almostsure.frontend.errors import InputError
+from almostsure.frontend.prism_ast import Binary, Call, Expr, Ite, LabelRef, Literal, Name, Pos, Unary
+from almostsure.frontend.prism_semantics import (ARITHMETIC, COMPARISON, EvalError, Semantics, Var,
                                       arithmetic_type, call_spec, ite_type, literal)
 
 from . import ops
@@ -154,7 +154,10 @@ class Evaluator:
             if e.name not in self.formulas:
                 self.formulas[e.name] = self.value(sem.formulas[e.name].expr)
             return self.formulas[e.name]
-        return self.variable(sem.variables[e.name])
+        var = sem.variables[e.name]
+        if var.type != "bool":
+            self.check_size(var.high - var.low + 1, e.pos)
+        return self.variable(var)
 
     def quoted_name(self, name: str) -> Value:
         """A label or observable: the model's definition, or the given truth set."""

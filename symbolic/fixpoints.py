@@ -12,7 +12,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
-from . import ops
+from . import budget, ops
 from .backend import Bdd, nodes
 
 if TYPE_CHECKING:
@@ -29,10 +29,12 @@ class Winning:
 
 
 def reachable(initial: Bdd, post: Callable[[Bdd], Bdd]) -> tuple[Bdd, int]:
-    r"""mu X. initial \/ post(X); returns X and the number of rounds."""
+    r"""mu X. initial \/ post(X); returns X and the number of rounds (each round checks the
+    time budget of ``budget.within``, if one is set)."""
     x = frontier = initial
     rounds = 0
     while frontier != initial.bdd.false:
+        budget.check({"rounds": rounds})
         rounds += 1
         frontier = post(frontier) & ~x
         x |= frontier

@@ -15,7 +15,7 @@ from __future__ import annotations
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 
-from frontend.prism_ast import Expr
+from almostsure.frontend.prism_ast import Expr
 
 from . import ops
 from .backend import Bdd

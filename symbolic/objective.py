@@ -18,7 +18,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 from dataclasses import dataclass
 
-from explicit.objective import SINK, fresh_name
+from almostsure.explicit.objective import SINK, fresh_name
 
 from . import bits, ops
 from .backend import Bdd

@@ -39,11 +39,11 @@ from functools import partial
 from itertools import product
 from pathlib import PurePath
 
-from explicit.objective import FORMULA_EXPECTED, check_expression
-from frontend.errors import InputError
-from frontend.limits import LimitReached
-from frontend.prism_ast import Assignment as Update, Command, Expr, Pos, Program
-from frontend.prism_semantics import (DEADLOCK, PROBABILITY_TOLERANCE, UNLABELLED, Cmd,
+from almostsure.explicit.objective import FORMULA_EXPECTED, check_expression
+from almostsure.frontend.errors import InputError
+from almostsure.frontend.limits import LimitReached
+from almostsure.frontend.prism_ast import Assignment as Update, Command, Expr, Pos, Program
+from almostsure.frontend.prism_semantics import (DEADLOCK, PROBABILITY_TOLERANCE, UNLABELLED, Cmd,
                                       EvalError, Semantics, Var, deadlock_warning,
                                       observation_text, probabilities_ok, toward_zero)
 

@@ -15,9 +15,9 @@ from contextlib import contextmanager
 from dataclasses import dataclass, field
 from typing import Any
 
-from explicit.cobuchi import PriorityClass, classify, reduced_count
-from explicit.methods import NotApplicable, choose_method
-from frontend.ir import Controller, ExplicitPomdp
+from almostsure.frontend.priorities import PriorityClass, classify, reduced_count
+from almostsure.frontend.methods import NotApplicable, choose_method
+from almostsure.frontend.ir import Controller, ExplicitPomdp
 
 from . import backend, ops
 from .backend import Bdd
@@ -27,21 +27,12 @@ from .compile import SymbolicPomdp, compile_explicit
 from .controller import extract, uniform_controller
 from .fixpoints import (Winning, almost_sure_buchi, almost_sure_reach, reachable,
                         safe_region)
-from .supports import LAYOUTS as SUPPORT_LAYOUTS, layout as build_layout
-from .antichain import OverBudget, solve_antichain, winning_support
+from .layouts import LAYOUTS, LISTED_LIMIT, LISTED_STATES
+from .supports import layout as build_layout
+from .antichain import solve_antichain, winning_support
+from .budget import OverBudget
 from .certificate import Certificate
 from .support_controller import count_supports, listed_controller
-
-LAYOUTS = ("auto", *SUPPORT_LAYOUTS, "antichain")
-"""How the engine keeps belief supports: listed in one of the support layouts, or not
-listed at all (``antichain``: downward-closed families, reachability and Buchi only);
-``auto`` chooses (:func:`choose_layout`)."""
-
-LISTED_STATES, LISTED_LIMIT = 1_000, 2_000
-"""The antichain method lists its certified controller (for the product-chain checker, the
-controller file and DOT) on models of at most LISTED_STATES states, when at most
-LISTED_LIMIT supports are reachable under it; otherwise the certificate is the witness."""
-
 
 @dataclass(frozen=True)
 class SymbolicSolution:

@@ -13,7 +13,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Any
 
-from frontend.ir import Controller
+from almostsure.frontend.ir import Controller
 
 from . import ops
 from .backend import Bdd

@@ -51,9 +51,8 @@ from .compile import StateCode, SymbolicPomdp
 from .encoding import Encoding
 from .fixpoints import reachable
 
-LAYOUTS = ("hybrid", "full", "sets")
-GUESS_LAYOUTS = ("hybrid", "full")
-"""The layouts with numbered positions, hence with a guess product."""
+from .layouts import GUESS_LAYOUTS, SUPPORT_LAYOUTS as LAYOUTS
+
 CLUSTER_NODES = 10_000
 """Largest conjunction of per-bit parts of a set image kept as one part (measured on the
 paper's 4x4 and 5x5 grids: 1 part per bit was 3-6 times slower, one monolithic part 2-4

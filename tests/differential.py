@@ -57,23 +57,24 @@ from typing import Any, Protocol, TypeVar
 
 from hypothesis import strategies as st
 
-from explicit.bruteforce import find_winning_controller
-from explicit.check import check_controller
-from explicit.cobuchi import PriorityClass, classify, normalise, to_mask_pomdp
-from explicit.ltl_product import automaton_product
-from explicit.objective import KINDS, Objective, apply_objective, states_satisfying, with_priorities
-from explicit.solver import fast_path, solve
-from frontend.ir import Controller, ExplicitModel, ExplicitPomdp
-from frontend.limits import StateLimitReached
-from frontend.ltl.translate import atom_expressions, translate
-from frontend.pps import read_pps
-from frontend.prism_ast import LabelRef, Pos
-from frontend.props import (And, Atom, BoolConst, Eventually, Formula, Globally, Iff, Implies,
+from almostsure.explicit.bruteforce import find_winning_controller
+from almostsure.explicit.check import check_controller
+from almostsure.explicit.cobuchi import to_mask_pomdp
+from almostsure.frontend.priorities import PriorityClass, classify, normalise
+from almostsure.explicit.ltl_product import automaton_product
+from almostsure.explicit.objective import KINDS, Objective, apply_objective, states_satisfying, with_priorities
+from almostsure.explicit.solver import fast_path, solve
+from almostsure.frontend.ir import Controller, ExplicitModel, ExplicitPomdp
+from almostsure.frontend.limits import StateLimitReached
+from almostsure.frontend.ltl.translate import atom_expressions, translate
+from almostsure.frontend.pps import read_pps
+from almostsure.frontend.prism_ast import LabelRef, Pos
+from almostsure.frontend.props import (And, Atom, BoolConst, Eventually, Formula, Globally, Iff, Implies,
                             Next, Not, Or, Release, StrongRelease, Until, WeakUntil, Xor, show)
 from mdp_oracle import mdp_parity_wins
-from symbolic.solver import solve_symbolic
-from symbolic.solver import LAYOUTS as SOLVER_LAYOUTS
-from symbolic.supports import GUESS_LAYOUTS
+from almostsure.symbolic.solver import solve_symbolic
+from almostsure.symbolic.solver import LAYOUTS as SOLVER_LAYOUTS
+from almostsure.symbolic.supports import GUESS_LAYOUTS
 
 LAYOUTS = tuple(layout for layout in SOLVER_LAYOUTS if layout != "auto")
 """Every layout of the symbolic engine ("auto" only chooses among them)."""

@@ -16,7 +16,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Sequence
 
-from frontend.ir import ExplicitPomdp
+from almostsure.frontend.ir import ExplicitPomdp
 
 Row = tuple[str | int, ...]
 """A table row: (state, observation, priority, column for each action)."""

@@ -8,7 +8,7 @@ nu Z. mu X. T | {s | some a with Succ(s, a) <= Z and Succ(s, a) & X non-empty}.
 
 from __future__ import annotations
 
-from frontend.ir import ExplicitPomdp
+from almostsure.frontend.ir import ExplicitPomdp
 
 
 def _sccs(nodes: set[int], edges: dict[int, set[int]]) -> list[set[int]]:

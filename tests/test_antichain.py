@@ -21,16 +21,16 @@ from pathlib import Path
 import pytest
 
 from differential import random_case
-from explicit.check import check_controller
-from explicit.cobuchi import normalise
-from explicit.solver import fast_path, solve
-from frontend.cli import main
-from symbolic.antichain import solve_antichain, winning_support
-from symbolic.certificate import check_certificate
-from symbolic.certificate_data import from_plain, to_plain
-from symbolic.cobuchi import normalised
-from symbolic.compile import compile_explicit
-from symbolic.solver import can_reach, solve_symbolic
+from almostsure.explicit.check import check_controller
+from almostsure.frontend.priorities import normalise
+from almostsure.explicit.solver import fast_path, solve
+from almostsure.cli import main
+from almostsure.symbolic.antichain import solve_antichain, winning_support
+from almostsure.symbolic.certificate import check_certificate
+from almostsure.symbolic.certificate_data import from_plain, to_plain
+from almostsure.symbolic.cobuchi import normalised
+from almostsure.symbolic.compile import compile_explicit
+from almostsure.symbolic.solver import can_reach, solve_symbolic
 
 ROOT = Path(__file__).resolve().parents[1]
 GRID = ROOT / "models" / "prism" / "unknown_grid4.prism"
@@ -111,8 +111,8 @@ def test_verify_accepts_the_certificate(grid_certificate: Path) -> None:
 
 
 def _grid_model():
-    from frontend.cli import _parser
-    from frontend.loading_symbolic import load_symbolic
+    from almostsure.cli import _parser
+    from almostsure.loading_symbolic import load_symbolic
     args = _parser().parse_args(["check", str(GRID), "--props", str(GRID_PROPS)])
     return normalised(load_symbolic(args).pomdp)
 

@@ -14,16 +14,16 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from conftest import external_models_dir
-from frontend.automata.cleanup import (collapse_sinks, compress_priorities,
+from almostsure.frontend.automata.cleanup import (collapse_sinks, compress_priorities,
                                        merge_equivalent_states, minimize, reachable_part)
-from frontend.automata.emerson_lei import (AndAcc, ELAutomaton, FalseAcc, Fin, Inf, OrAcc,
+from almostsure.frontend.automata.emerson_lei import (AndAcc, ELAutomaton, FalseAcc, Fin, Inf, OrAcc,
                                            TrueAcc, acc_colours, all_letters, parity_condition)
-from frontend.automata.hoa import parse_hoa, parse_hoa_stream, read_hoa, write_hoa
-from frontend.automata.parity import (accepts_lasso, are_equivalent, complement,
+from almostsure.frontend.automata.hoa import parse_hoa, parse_hoa_stream, read_hoa, write_hoa
+from almostsure.frontend.automata.parity import (accepts_lasso, are_equivalent, complement,
                                       counterexample, cycle_priorities, find_difference)
-from frontend.automata.zielonka import to_parity, zielonka_tree
-from frontend.errors import InputError
-from frontend.ir import Automaton
+from almostsure.frontend.automata.zielonka import to_parity, zielonka_tree
+from almostsure.frontend.errors import InputError
+from almostsure.frontend.ir import Automaton
 
 HOA_DIR = external_models_dir() / "hoa"
 GENERATED = HOA_DIR / "generated-spot-2.13"

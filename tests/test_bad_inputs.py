@@ -23,12 +23,12 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from frontend.automata.hoa import parse_hoa
-from frontend.cli import main
-from frontend.controller_json import controller_to_json, read_controller
-from frontend.drn import parse_drn
-from frontend.errors import InputError
-from frontend.pps import read_pps
+from almostsure.frontend.automata.hoa import parse_hoa
+from almostsure.cli import main
+from almostsure.frontend.controller_json import controller_to_json, read_controller
+from almostsure.frontend.drn import parse_drn
+from almostsure.frontend.errors import InputError
+from almostsure.frontend.pps import read_pps
 
 ROOT = Path(__file__).resolve().parents[1]
 BAD = ROOT / "tests" / "bad_inputs"
@@ -534,7 +534,7 @@ def test_subprocess(name: str, tmp_path: Path) -> None:
     out = tmp_path / "out"
     out.mkdir()
     began = time.perf_counter()
-    done = subprocess.run([sys.executable, "-m", "frontend.cli", *arguments(path, out),
+    done = subprocess.run([sys.executable, "-m", "almostsure", *arguments(path, out),
                            *case.extra], capture_output=True, text=True, cwd=ROOT, timeout=60)
     assert time.perf_counter() - began < 10
     assert "Traceback" not in done.stderr
@@ -634,7 +634,7 @@ def _mutate(text: str, edits: list[tuple[str, float, str]]) -> str:
 
 
 def _controller_text() -> str:
-    from explicit.solver import solve
+    from almostsure.explicit.solver import solve
     controller = solve(read_pps(LEARN)).controller
     return json.dumps(controller_to_json(controller, "learn"), indent=1)
 

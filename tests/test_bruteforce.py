@@ -7,11 +7,11 @@ from collections.abc import Iterable
 import pytest
 
 from examples import EXAMPLES
-from explicit.bruteforce import (action_supports, belief_support_controllers, belief_supports,
+from almostsure.explicit.bruteforce import (action_supports, belief_support_controllers, belief_supports,
                                  find_winning_controller, observation_memoryless_controllers,
                                  two_node_controllers)
-from explicit.check import check_controller
-from frontend.ir import Controller, ExplicitPomdp
+from almostsure.explicit.check import check_controller
+from almostsure.frontend.ir import Controller, ExplicitPomdp
 
 AB, A, B = frozenset("ab"), frozenset("a"), frozenset("b")
 ALL = 10**9                                          # a limit that never cuts

@@ -39,12 +39,12 @@ from pathlib import Path
 
 import pytest
 
-from explicit.objective import state_priorities
-from explicit.prism_build import build_explicit
-from frontend.cli import main
-from frontend.pps import read_pps
-from frontend.prism_parser import read_program
-from frontend.props import parse_ltl
+from almostsure.explicit.objective import state_priorities
+from almostsure.explicit.prism_build import build_explicit
+from almostsure.cli import main
+from almostsure.frontend.pps import read_pps
+from almostsure.frontend.prism_parser import read_program
+from almostsure.frontend.props import parse_ltl
 from test_table1 import VERDICTS as PPS_VERDICTS
 
 ROOT = Path(__file__).resolve().parents[1]

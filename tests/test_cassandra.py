@@ -10,9 +10,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from conftest import external_models_dir
-from frontend.cassandra import parse_cassandra, read_cassandra
-from frontend.errors import InputError
-from frontend.ir import ExplicitModel
+from almostsure.frontend.cassandra import parse_cassandra, read_cassandra
+from almostsure.frontend.errors import InputError
+from almostsure.frontend.ir import ExplicitModel
 
 SOLVE = "cassandra-pomdp-solve"
 JL = "cassandra-pomdpfiles-jl"

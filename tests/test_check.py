@@ -8,8 +8,8 @@ from collections.abc import Iterable, Sequence
 import pytest
 
 from examples import EXAMPLES
-from explicit.check import CheckResult, check_controller
-from frontend.ir import Controller, ExplicitPomdp
+from almostsure.explicit.check import CheckResult, check_controller
+from almostsure.frontend.ir import Controller, ExplicitPomdp
 
 UpdateRow = tuple[int, str, str, Iterable[int]]
 

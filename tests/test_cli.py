@@ -7,10 +7,10 @@ from pathlib import Path
 
 import pytest
 
-from explicit.check import check_controller
-from frontend.cli import EXIT_ERROR, EXIT_NOT_WINNING, EXIT_WINNING, main
-from frontend.controller_json import read_controller
-from frontend.pps import read_pps
+from almostsure.explicit.check import check_controller
+from almostsure.cli import EXIT_ERROR, EXIT_NOT_WINNING, EXIT_WINNING, main
+from almostsure.frontend.controller_json import read_controller
+from almostsure.frontend.pps import read_pps
 
 MODELS = Path(__file__).resolve().parents[1] / "models" / "pps"
 YES_MODEL = MODELS / "learn_then_exploit.txt"

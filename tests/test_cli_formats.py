@@ -7,12 +7,12 @@ from pathlib import Path
 
 import pytest
 
-from frontend.automata.hoa import parse_hoa
-from frontend.automata.parity import are_equivalent
-from frontend.automata.zielonka import to_parity
-from frontend.cli import EXIT_ERROR, EXIT_NOT_WINNING, EXIT_WINNING, main
-from frontend.ltl.translate import translate
-from frontend.props import parse_ltl
+from almostsure.frontend.automata.hoa import parse_hoa
+from almostsure.frontend.automata.parity import are_equivalent
+from almostsure.frontend.automata.zielonka import to_parity
+from almostsure.cli import EXIT_ERROR, EXIT_NOT_WINNING, EXIT_WINNING, main
+from almostsure.frontend.ltl.translate import translate
+from almostsure.frontend.props import parse_ltl
 
 CORRIDOR = """pomdp
 // A robot on a corridor 0..N; the exit is at one end, drawn at the start and hidden.

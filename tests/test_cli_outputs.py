@@ -14,10 +14,10 @@ from pathlib import Path
 
 import pytest
 
-from explicit.check import check_controller
-from frontend.controller_json import controller_from_json
-from frontend.ir import Controller
-from frontend.pps import read_pps
+from almostsure.explicit.check import check_controller
+from almostsure.frontend.controller_json import controller_from_json
+from almostsure.frontend.ir import Controller
+from almostsure.frontend.pps import read_pps
 
 ROOT = Path(__file__).resolve().parents[1]
 YES_MODEL = ROOT / "models" / "pps" / "learn_then_exploit.txt"
@@ -25,7 +25,7 @@ NO_MODEL = ROOT / "models" / "pps" / "world_redrawn.txt"
 
 
 def run(*args: str, timeout: float = 60) -> subprocess.CompletedProcess[str]:
-    return subprocess.run([sys.executable, "-m", "frontend.cli", *args], capture_output=True,
+    return subprocess.run([sys.executable, "-m", "almostsure", *args], capture_output=True,
                           text=True, cwd=ROOT, timeout=timeout)
 
 

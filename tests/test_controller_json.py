@@ -8,11 +8,11 @@ from pathlib import Path
 import pytest
 
 from examples import EXAMPLES
-from explicit.solver import solve
-from frontend.controller_json import (FORMAT, controller_from_json, controller_text,
+from almostsure.explicit.solver import solve
+from almostsure.frontend.controller_json import (FORMAT, controller_from_json, controller_text,
                                       controller_to_json, read_controller)
-from frontend.errors import InputError
-from frontend.outputs import OutputSet
+from almostsure.frontend.errors import InputError
+from almostsure.frontend.outputs import OutputSet
 
 
 def test_round_trip_is_exact(tmp_path: Path) -> None:

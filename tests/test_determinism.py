@@ -37,7 +37,7 @@ def run_with_seed(args: list[str], seed: str, out: Path) -> tuple[dict, dict[str
     out.mkdir()
     files = [part for option, name in OUTPUTS.items() for part in (option, str(out / name))]
     env = dict(os.environ, PYTHONHASHSEED=seed)
-    done = subprocess.run([sys.executable, "-m", "frontend.cli", "check", *args, "--json",
+    done = subprocess.run([sys.executable, "-m", "almostsure", "check", *args, "--json",
                            *files], capture_output=True, text=True, cwd=ROOT, env=env,
                           timeout=120)
     assert done.returncode in (0, 1), done.stderr

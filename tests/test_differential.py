@@ -20,8 +20,8 @@ import differential
 from differential import (CaseResult, check_case, check_pomdp, is_fully_observable, pps_text,
                           random_case, read_reproducer, reachable_part, shrink, storm_available,
                           storm_case)
-from explicit.solver import solve
-from frontend.pps import parse_pps
+from almostsure.explicit.solver import solve
+from almostsure.frontend.pps import parse_pps
 
 SEED = 0
 CASES = 500

@@ -7,9 +7,9 @@ from pathlib import Path
 
 import pytest
 
-from frontend.cli import main
-from frontend.drn import parse_drn, read_drn
-from frontend.errors import InputError
+from almostsure.cli import main
+from almostsure.frontend.drn import parse_drn, read_drn
+from almostsure.frontend.errors import InputError
 
 SMALL = """@type: POMDP
 @value_type: double

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import pytest
 
-from frontend.cli import main
+from almostsure.cli import main
 
 ROOT = Path(__file__).resolve().parents[1]
 PROPS = ROOT / "models" / "prism" / "unknown_grid.props"
@@ -92,8 +92,8 @@ def test_cudd_has_the_memory_limit_too() -> None:
     and its failure to allocate becomes a limit stop."""
     import random
 
-    from frontend.limits import LimitReached
-    from symbolic.backend import counting_nodes, new_bdd
+    from almostsure.frontend.limits import LimitReached
+    from almostsure.symbolic.backend import counting_nodes, new_bdd
 
     rng = random.Random(1)
     with pytest.raises(LimitReached) as stop, counting_nodes(20):

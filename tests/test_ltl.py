@@ -18,16 +18,16 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from frontend.automata.emerson_lei import all_letters
-from frontend.automata.graph import strongly_connected_components
-from frontend.automata.hoa import parse_hoa, read_hoa, write_hoa
-from frontend.automata.zielonka import to_parity
-from frontend.errors import InputError
-from frontend.ir import Automaton
-from frontend.ltl import after, master, monitors, nnf
-from frontend.ltl.translate import atom_expressions, atoms, translate
-from frontend.prism_ast import Binary, Expr, LabelRef, Literal, Name, Pos, Unary
-from frontend.props import (And, Atom, BoolConst, Eventually, Formula, Globally, Iff, Implies,
+from almostsure.frontend.automata.emerson_lei import all_letters
+from almostsure.frontend.automata.graph import strongly_connected_components
+from almostsure.frontend.automata.hoa import parse_hoa, read_hoa, write_hoa
+from almostsure.frontend.automata.zielonka import to_parity
+from almostsure.frontend.errors import InputError
+from almostsure.frontend.ir import Automaton
+from almostsure.frontend.ltl import after, master, monitors, nnf
+from almostsure.frontend.ltl.translate import atom_expressions, atoms, translate
+from almostsure.frontend.prism_ast import Binary, Expr, LabelRef, Literal, Name, Pos, Unary
+from almostsure.frontend.props import (And, Atom, BoolConst, Eventually, Formula, Globally, Iff, Implies,
                             Next, Not, Or, Release, StrongRelease, Until, WeakUntil, Xor,
                             parse_ltl, show, show_expr)
 

@@ -29,11 +29,11 @@ from pathlib import Path
 import pytest
 
 import test_case_studies as case_studies
-from explicit.objective import state_priorities
-from explicit.prism_build import build_explicit
-from frontend.pps import read_pps
-from frontend.prism_parser import read_program
-from frontend.props import parse_ltl
+from almostsure.explicit.objective import state_priorities
+from almostsure.explicit.prism_build import build_explicit
+from almostsure.frontend.pps import read_pps
+from almostsure.frontend.prism_parser import read_program
+from almostsure.frontend.props import parse_ltl
 from test_table1 import VERDICTS as PPS_VERDICTS
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -230,7 +230,7 @@ def _check_json(model: Path, *options: str) -> dict:
     import io
     import json
 
-    from frontend.cli import main
+    from almostsure.cli import main
     out = io.StringIO()
     with contextlib.redirect_stdout(out):
         status = main(["check", str(model), "--props", str(PRISM / "unknown_grid.props"),

@@ -7,13 +7,13 @@ from typing import Mapping
 
 import pytest
 
-from explicit.objective import (Objective, apply_objective, classify, constant_values,
+from almostsure.explicit.objective import (Objective, apply_objective, classify, constant_values,
                                 states_satisfying)
-from explicit.solver import solve
-from frontend.errors import InputError
-from frontend.ir import ExplicitModel
-from frontend.prism_ast import Expr
-from frontend.props import Atom, parse_properties, parse_property
+from almostsure.explicit.solver import solve
+from almostsure.frontend.errors import InputError
+from almostsure.frontend.ir import ExplicitModel
+from almostsure.frontend.prism_ast import Expr
+from almostsure.frontend.props import Atom, parse_properties, parse_property
 
 Row = tuple[str, str, Mapping[str, Mapping[str, float]] | str]
 """(state, observation, {action: {successor: probability}}) with a missing action disabled, or

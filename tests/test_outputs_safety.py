@@ -24,11 +24,11 @@ from pathlib import Path
 
 import pytest
 
-import frontend.cli as cli
-import frontend.textfile as textfile
-from frontend.cli import main
-from frontend.exits import Terminated
-from frontend.outputs import OutputSet
+import almostsure.cli as cli
+import almostsure.frontend.textfile as textfile
+from almostsure.cli import main
+from almostsure.frontend.exits import Terminated
+from almostsure.frontend.outputs import OutputSet
 from test_cli_outputs import blind_model
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -41,7 +41,7 @@ OTHER_YES = ("NAME: [other] #\nOBSERVATIONS: [o] #\nSTATES: [{s;2;o;T}] #\nACTIO
 
 
 def run(*args: str, **options) -> subprocess.CompletedProcess[str]:
-    return subprocess.run([sys.executable, "-m", "frontend.cli", *args], capture_output=True,
+    return subprocess.run([sys.executable, "-m", "almostsure", *args], capture_output=True,
                           text=True, cwd=ROOT, timeout=120, **options)
 
 
@@ -272,7 +272,7 @@ def test_a_signal_gives_one_line_and_keeps_the_previous_outputs(
     model = tmp_path / "blind.txt"           # a FIFO: the run is past its start-up once
     os.mkfifo(model)                         # it reads the model
     before = checksums(previous, tmp_path)
-    process = subprocess.Popen([sys.executable, "-m", "frontend.cli", "check", str(model),
+    process = subprocess.Popen([sys.executable, "-m", "almostsure", "check", str(model),
                                 "--quiet", *outputs(previous)], cwd=ROOT, text=True,
                                stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     with open(model, "w", encoding="utf-8") as writer:
@@ -294,7 +294,7 @@ def test_concurrent_runs_end_with_one_complete_set(tmp_path: Path) -> None:
     names = {str(YES): "learn the world once, then exploit", str(other): "other"}
     inputs = {name: hashlib.sha256(Path(name).read_bytes()).hexdigest() for name in names}
     for _ in range(2):
-        runs = [subprocess.Popen([sys.executable, "-m", "frontend.cli", "check", model,
+        runs = [subprocess.Popen([sys.executable, "-m", "almostsure", "check", model,
                                   "--quiet", "--controller", str(out / "c.json"), "--dot",
                                   str(out / "c.dot")], cwd=ROOT, stdout=subprocess.DEVNULL)
                 for model in names]
@@ -341,7 +341,7 @@ def test_out_of_memory_is_a_limit(monkeypatch: pytest.MonkeyPatch,
 
 def test_a_full_standard_output_is_one_line() -> None:
     with open("/dev/full", "w", encoding="utf-8") as full:
-        done = subprocess.run([sys.executable, "-m", "frontend.cli", "check", str(YES),
+        done = subprocess.run([sys.executable, "-m", "almostsure", "check", str(YES),
                                "--quiet"], stdout=full, stderr=subprocess.PIPE, text=True,
                               cwd=ROOT, timeout=60)
     assert (done.returncode, done.stderr) == (
@@ -460,13 +460,13 @@ def test_non_utf8_file_names_and_an_ascii_terminal(tmp_path: Path) -> None:
     model = folder + b"/mod\xe9le.txt"
     with open(model, "wb") as out:
         out.write(YES.read_bytes())
-    done = subprocess.run([sys.executable, "-m", "frontend.cli", "check", model, "--quiet",
+    done = subprocess.run([sys.executable, "-m", "almostsure", "check", model, "--quiet",
                            "--controller", folder + b"/c\xff.json"], capture_output=True,
                           cwd=ROOT, timeout=60, env={**os.environ, "PYTHONIOENCODING": "ascii"})
     assert done.returncode == 0 and done.stderr == b""
     assert b"(" + folder + b"/mod\\udce9le.txt)" in done.stdout
     assert os.path.exists(folder + b"/c\xff.json")
-    missing = subprocess.run([sys.executable, "-m", "frontend.cli", "check",
+    missing = subprocess.run([sys.executable, "-m", "almostsure", "check",
                               folder + b"/\xe9t\xc3\xa9.txt"], capture_output=True, cwd=ROOT,
                              timeout=60, env={**os.environ, "PYTHONIOENCODING": "ascii"})
     assert (missing.returncode, missing.stderr) == (
@@ -540,7 +540,7 @@ def test_the_files_of_the_standard_streams_are_refused(tmp_path: Path) -> None:
     that is the file standard input comes from, would replace those files."""
     report = tmp_path / "report.txt"
     with open(report, "w", encoding="utf-8") as out:
-        done = subprocess.run([sys.executable, "-m", "frontend.cli", "check", str(YES),
+        done = subprocess.run([sys.executable, "-m", "almostsure", "check", str(YES),
                                "--controller", "/dev/stdout"], stdout=out,
                               stderr=subprocess.PIPE, text=True, cwd=ROOT, timeout=60)
     assert (done.returncode, done.stderr, report.read_text(encoding="utf-8")) == (
@@ -549,7 +549,7 @@ def test_the_files_of_the_standard_streams_are_refused(tmp_path: Path) -> None:
     model = tmp_path / "m.txt"
     model.write_bytes(YES.read_bytes())
     with open(model, "rb") as source:
-        done = subprocess.run([sys.executable, "-m", "frontend.cli", "check", "-", "--dot",
+        done = subprocess.run([sys.executable, "-m", "almostsure", "check", "-", "--dot",
                                str(model)], stdin=source, capture_output=True, text=True,
                               cwd=ROOT, timeout=60)
     assert (done.returncode, done.stderr) == (

@@ -9,9 +9,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from conftest import external_models_dir
-from frontend.errors import InputError
-from frontend.ir import ExplicitPomdp
-from frontend.pps import parse_pps, read_pps
+from almostsure.frontend.errors import InputError
+from almostsure.frontend.ir import ExplicitPomdp
+from almostsure.frontend.pps import parse_pps, read_pps
 
 # file -> (states, actions, used observations, priorities), from pps-icra15/SOURCES.md
 EXPECTED: dict[str, tuple[int, int, int, set[int]]] = {

@@ -10,10 +10,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from conftest import external_models_dir
-from explicit.prism_build import BuildResult, build_explicit, parse_constants
-from frontend.errors import InputError
-from frontend.ir import ExplicitModel
-from frontend.prism_parser import parse_program, read_program
+from almostsure.explicit.prism_build import BuildResult, build_explicit, parse_constants
+from almostsure.frontend.errors import InputError
+from almostsure.frontend.ir import ExplicitModel
+from almostsure.frontend.prism_parser import parse_program, read_program
 
 K2T3 = "K=2,T=3"
 

@@ -8,13 +8,13 @@ from pathlib import Path
 
 import pytest
 
-from explicit.objective import states_satisfying
-from explicit.prism_build import BuildResult, build_explicit, parse_constants
-from frontend.errors import InputError
-from frontend.prism_ast import LabelRef, Pos
-from frontend.prism_parser import parse_program, read_program
-from symbolic.model import SymbolicModel
-from symbolic.prism_encode import NodeLimitReached, encode_prism
+from almostsure.explicit.objective import states_satisfying
+from almostsure.explicit.prism_build import BuildResult, build_explicit, parse_constants
+from almostsure.frontend.errors import InputError
+from almostsure.frontend.prism_ast import LabelRef, Pos
+from almostsure.frontend.prism_parser import parse_program, read_program
+from almostsure.symbolic.model import SymbolicModel
+from almostsure.symbolic.prism_encode import NodeLimitReached, encode_prism
 from test_prism_build import (BASE, EXPECTED, LARGER, REFUSED, STORM_DIALECT, SYNC, TINY,
                               test_error_message)
 

@@ -8,12 +8,12 @@ from pathlib import Path
 
 import pytest
 
-from frontend.errors import InputError
-from frontend.prism_ast import (Assignment, Binary, Branch, Call, Command, Constant, Ite, Label,
+from almostsure.frontend.errors import InputError
+from almostsure.frontend.prism_ast import (Assignment, Binary, Branch, Call, Command, Constant, Ite, Label,
                                 LabelRef, Literal, Module, Name, Observable, ObservableVariable,
                                 Pos, Program, RenamedModule, RewardItem, Rewards, Unary,
                                 Variable)
-from frontend.prism_parser import parse_program, read_program
+from almostsure.frontend.prism_parser import parse_program, read_program
 
 FOLDERS = ("prism-examples-pomdps", "prism-tests-pomdps", "storm-testfiles-pomdp",
            "gridstorm-cav21")

@@ -33,10 +33,10 @@ from pathlib import Path
 
 import pytest
 
-from explicit.prism_build import build_explicit, parse_constants
-from frontend.errors import InputError
-from frontend.ir import ExplicitModel
-from frontend.prism_parser import parse_program, read_program
+from almostsure.explicit.prism_build import build_explicit, parse_constants
+from almostsure.frontend.errors import InputError
+from almostsure.frontend.ir import ExplicitModel
+from almostsure.frontend.prism_parser import parse_program, read_program
 from test_prism_build import EXPECTED, LARGER, REFUSED, ROVER, STORM_DIALECT, SYNC
 
 stormpy = pytest.importorskip("stormpy")

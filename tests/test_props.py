@@ -12,9 +12,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from frontend.errors import InputError
-from frontend.prism_ast import Binary, Constant, LabelRef, Literal, Name, Pos
-from frontend.props import (GRAMMAR, And, Atom, BoolConst, Eventually, Formula, Globally, Iff,
+from almostsure.frontend.errors import InputError
+from almostsure.frontend.prism_ast import Binary, Constant, LabelRef, Literal, Name, Pos
+from almostsure.frontend.props import (GRAMMAR, And, Atom, BoolConst, Eventually, Formula, Globally, Iff,
                             Implies, Next, Not, Or, Property, Release, Until, WeakUntil,
                             parse_properties, parse_property, read_properties, select_property,
                             show)

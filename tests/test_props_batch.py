@@ -13,9 +13,9 @@ from pathlib import Path
 
 import pytest
 
-from frontend.cli import main
-from frontend.errors import InputError
-from frontend.props import parse_properties, parse_property, probability_reading
+from almostsure.cli import main
+from almostsure.frontend.errors import InputError
+from almostsure.frontend.props import parse_properties, parse_property, probability_reading
 
 ROOT = Path(__file__).resolve().parents[1]
 MODELS = ROOT / "models" / "prism"

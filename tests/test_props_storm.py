@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from frontend.props import parse_property, show
+from almostsure.frontend.props import parse_property, show
 
 stormpy = pytest.importorskip("stormpy")
 

@@ -13,11 +13,11 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from differential import fully_observable, pomdps
-from explicit.bruteforce import find_winning_controller
-from explicit.check import check_controller
-from explicit.cobuchi import normalise
-from explicit.solver import fast_path, solve
-from frontend.ir import ExplicitPomdp
+from almostsure.explicit.bruteforce import find_winning_controller
+from almostsure.explicit.check import check_controller
+from almostsure.frontend.priorities import normalise
+from almostsure.explicit.solver import fast_path, solve
+from almostsure.frontend.ir import ExplicitPomdp
 from mdp_oracle import mdp_parity_wins
 
 SETTINGS = settings(max_examples=150, deadline=None, derandomize=True,

@@ -5,12 +5,12 @@ from __future__ import annotations
 import pytest
 
 from examples import EXAMPLES, pomdp_from_table
-from explicit.check import check_controller
-from explicit.cobuchi import (INFINITE_LEVEL, PriorityClass, classify, normalise,
-                              parity_to_cobuchi, reduced_size)
-from explicit.masks import bits
-from explicit.methods import NotApplicable
-from explicit.solver import fast_path, solve
+from almostsure.explicit.check import check_controller
+from almostsure.explicit.cobuchi import INFINITE_LEVEL, parity_to_cobuchi
+from almostsure.frontend.priorities import PriorityClass, classify, normalise, reduced_size
+from almostsure.explicit.masks import bits
+from almostsure.frontend.methods import NotApplicable
+from almostsure.explicit.solver import fast_path, solve
 
 
 @pytest.mark.parametrize("name", list(EXAMPLES))

@@ -36,8 +36,8 @@ from typing import NamedTuple
 
 import pytest
 
-from frontend.errors import InputError
-from frontend.props import parse_ltl
+from almostsure.frontend.errors import InputError
+from almostsure.frontend.props import parse_ltl
 from test_symbolic_prism import run_check
 from test_storm_verdicts import (REFUSED, TEST_STORM_SECONDS, TIMEOUT, Row, StormRun,
                                  our_result, storm_answers)
@@ -242,7 +242,7 @@ def test_storm_verdicts_script_lists_a_case_storm_does_not_answer(tmp_path: Path
     controller.write_bytes(gzip.decompress(packed.read_bytes()))
     product = write_product(PRISM / "mazeC.prism", PRISM / "maze.props", "sequencing",
                             tmp_path / "product.prism")
-    verify = subprocess.run([sys.executable, "-m", "frontend.cli", "verify", str(product),
+    verify = subprocess.run([sys.executable, "-m", "almostsure", "verify", str(product),
                              "--prop", REACH_ACCEPT, str(controller)], capture_output=True,
                             text=True, cwd=ROOT, timeout=120)
     assert verify.returncode == 0, verify.stdout + verify.stderr

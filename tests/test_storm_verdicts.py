@@ -91,7 +91,7 @@ from typing import Any, NamedTuple
 
 import pytest
 
-from frontend.cli import main as cli_main
+from almostsure.cli import main as cli_main
 from test_prism_storm import (_OBSERVABLES_LAST, _avoid_without_clashes, _observables_first,
                               storm_program)
 

@@ -14,25 +14,25 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 
 from examples import EXAMPLES
-from explicit import cobuchi as explicit_cobuchi
-from explicit import fixpoints as explicit_fixpoints
-from explicit import product as explicit_product
-from explicit.check import check_controller
-from explicit.cobuchi import normalise
-from explicit.methods import NotApplicable as ExplicitNotApplicable
-from explicit.solver import fast_path as explicit_fast_path
-from explicit.solver import solve
-from frontend.ir import ExplicitPomdp
-from frontend.pps import read_pps
-from symbolic import backend, bits, ops
-from symbolic.belief import guess_product, support_product
-from symbolic.cobuchi import CoBuchiPomdp, cobuchi_as_is, normalised, parity_to_cobuchi
-from symbolic.compile import compile_explicit
-from symbolic.encoding import Encoding
-from symbolic.fixpoints import almost_sure_reach, safe_region
-from explicit.methods import NotApplicable
-from symbolic.solver import solve_symbolic
-from symbolic.supports import GUESS_LAYOUTS, LAYOUTS, layout, reachable_states
+from almostsure.explicit import cobuchi as explicit_cobuchi
+from almostsure.explicit import fixpoints as explicit_fixpoints
+from almostsure.explicit import product as explicit_product
+from almostsure.explicit.check import check_controller
+from almostsure.frontend.priorities import normalise
+from almostsure.frontend.methods import NotApplicable as ExplicitNotApplicable
+from almostsure.explicit.solver import fast_path as explicit_fast_path
+from almostsure.explicit.solver import solve
+from almostsure.frontend.ir import ExplicitPomdp
+from almostsure.frontend.pps import read_pps
+from almostsure.symbolic import backend, bits, ops
+from almostsure.symbolic.belief import guess_product, support_product
+from almostsure.symbolic.cobuchi import CoBuchiPomdp, cobuchi_as_is, normalised, parity_to_cobuchi
+from almostsure.symbolic.compile import compile_explicit
+from almostsure.symbolic.encoding import Encoding
+from almostsure.symbolic.fixpoints import almost_sure_reach, safe_region
+from almostsure.frontend.methods import NotApplicable
+from almostsure.symbolic.solver import solve_symbolic
+from almostsure.symbolic.supports import GUESS_LAYOUTS, LAYOUTS, layout, reachable_states
 from test_random import pomdps
 from test_table1 import ROWS, VERDICTS
 

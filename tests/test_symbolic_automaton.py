@@ -19,19 +19,19 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from explicit.ltl_product import automaton_product as explicit_product
-from explicit.ltl_product import letter_of
-from explicit.objective import states_satisfying
-from explicit.prism_build import build_explicit
-from frontend.ir import Automaton, ExplicitModel
-from frontend.ltl.translate import atom_expressions, atoms, translate
-from frontend.prism_parser import read_program
-from frontend.props import Formula, parse_ltl, read_properties
-from symbolic import bits
-from symbolic.automaton import automaton_product, produced_letters
-from symbolic.backend import Bdd
-from symbolic.compile import StateCode, compile_model
-from symbolic.model import SymbolicModel
+from almostsure.explicit.ltl_product import automaton_product as explicit_product
+from almostsure.explicit.ltl_product import letter_of
+from almostsure.explicit.objective import states_satisfying
+from almostsure.explicit.prism_build import build_explicit
+from almostsure.frontend.ir import Automaton, ExplicitModel
+from almostsure.frontend.ltl.translate import atom_expressions, atoms, translate
+from almostsure.frontend.prism_parser import read_program
+from almostsure.frontend.props import Formula, parse_ltl, read_properties
+from almostsure.symbolic import bits
+from almostsure.symbolic.automaton import automaton_product, produced_letters
+from almostsure.symbolic.backend import Bdd
+from almostsure.symbolic.compile import StateCode, compile_model
+from almostsure.symbolic.model import SymbolicModel
 
 PRISM = Path(__file__).resolve().parents[1] / "models" / "prism"
 CASES = {"mazeA": "maze.props", "mazeB": "maze.props", "mazeC": "maze.props",

@@ -50,7 +50,7 @@ import test_case_studies as case_studies
 import test_determinism as determinism
 import test_models_scaling as scaling
 import test_prism_build as build_tests
-from frontend.cli import main
+from almostsure.cli import main
 from test_cli_formats import CORRIDOR
 
 try:   # the rows need stormpy only to run Storm; without it they are not collected

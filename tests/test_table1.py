@@ -12,9 +12,9 @@ from pathlib import Path
 
 import pytest
 
-from explicit.check import check_controller
-from explicit.solver import solve
-from frontend.pps import read_pps
+from almostsure.explicit.check import check_controller
+from almostsure.explicit.solver import solve
+from almostsure.frontend.pps import read_pps
 
 ROWS_FILE = Path(__file__).resolve().parents[1] / "experiments" / "table1_rows.csv"
 ROWS = list(csv.DictReader(ROWS_FILE.open(encoding="utf-8")))

@@ -26,8 +26,8 @@ preserves its language (over its letters); none changes the alphabet.
 
 from __future__ import annotations
 
-from frontend.automata.graph import strongly_connected_components
-from frontend.ir import Automaton
+from almostsure.frontend.automata.graph import strongly_connected_components
+from almostsure.frontend.ir import Automaton
 
 ACCEPTING_SINK_PRIORITY = 0
 REJECTING_SINK_PRIORITY = 1

@@ -60,11 +60,11 @@ from dataclasses import dataclass, field
 from itertools import combinations
 from typing import Callable, Union
 
-from frontend.automata.emerson_lei import (Acc, AndAcc, ELAutomaton, FalseAcc, Fin, Inf, Letter,
+from almostsure.frontend.automata.emerson_lei import (Acc, AndAcc, ELAutomaton, FalseAcc, Fin, Inf, Letter,
                                            OrAcc, TrueAcc, acc_and, acc_or, parity_condition)
-from frontend.errors import InputError, line_column
-from frontend.textfile import ascii_digits, bounded_int, read_text
-from frontend.ir import Automaton
+from almostsure.frontend.errors import InputError, line_column
+from almostsure.frontend.textfile import ascii_digits, bounded_int, read_text
+from almostsure.frontend.ir import Automaton
 
 _SHOWN_LENGTH = 40
 _MAX_INT = 2 ** 31 - 1

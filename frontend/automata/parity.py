@@ -23,9 +23,9 @@ from collections import deque
 from dataclasses import dataclass
 from typing import Sequence
 
-from frontend.automata.emerson_lei import Letter
-from frontend.automata.graph import strongly_connected_components
-from frontend.ir import Automaton
+from almostsure.frontend.automata.emerson_lei import Letter
+from almostsure.frontend.automata.graph import strongly_connected_components
+from almostsure.frontend.ir import Automaton
 
 
 @dataclass(frozen=True)

@@ -53,9 +53,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Callable, Iterable, Sequence
 
-from frontend.automata.emerson_lei import Acc, ELAutomaton, Letter, acc_colours, all_letters
-from frontend.automata.graph import strongly_connected_components
-from frontend.ir import Automaton
+from almostsure.frontend.automata.emerson_lei import Acc, ELAutomaton, Letter, acc_colours, all_letters
+from almostsure.frontend.automata.graph import strongly_connected_components
+from almostsure.frontend.ir import Automaton
 
 SINK_NAME = "sink"
 """Name of the rejecting sink state added for missing edges."""

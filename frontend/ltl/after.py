@@ -29,7 +29,7 @@ from __future__ import annotations
 
 from functools import lru_cache
 
-from frontend.ltl.nnf import (AND, AP, FALSE, FF, NAP, OR, TRUE, TT, F, G, M, Node, R, U, W,
+from almostsure.frontend.ltl.nnf import (AND, AP, FALSE, FF, NAP, OR, TRUE, TT, F, G, M, Node, R, U, W,
                               X, conj, disj, rebuild)
 
 Letter = frozenset[str]

@@ -44,10 +44,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from itertools import combinations
-from frontend.ltl.after import Letter, canonical, step
-from frontend.automata.emerson_lei import Fin, Inf, acc_and, acc_or
-from frontend.ltl.monitors import NONE, InfinitelyOften, Monitor, State
-from frontend.ltl.nnf import (AND, FALSE, GREATEST, LEAST, OR, TRUE, F, G, M, Node, R, U, W, X,
+from almostsure.frontend.ltl.after import Letter, canonical, step
+from almostsure.frontend.automata.emerson_lei import Fin, Inf, acc_and, acc_or
+from almostsure.frontend.ltl.monitors import NONE, InfinitelyOften, Monitor, State
+from almostsure.frontend.ltl.nnf import (AND, FALSE, GREATEST, LEAST, OR, TRUE, F, G, M, Node, R, U, W, X,
                               conj, eventually, globally, is_eventual, is_universal, negate,
                               rebuild, release, show, strong_release, subformulas, until,
                               weak_until)

@@ -42,9 +42,9 @@ from abc import ABC, abstractmethod
 from dataclasses import dataclass
 from typing import Callable, Hashable, Union
 
-from frontend.automata.emerson_lei import Acc, Fin, Inf
-from frontend.ltl.after import Letter, assign, canonical, step
-from frontend.ltl.nnf import (AND, FALSE, OR, TRUE, F, G, Node, X, conj, disj, eventually,
+from almostsure.frontend.automata.emerson_lei import Acc, Fin, Inf
+from almostsure.frontend.ltl.after import Letter, assign, canonical, step
+from almostsure.frontend.ltl.nnf import (AND, FALSE, OR, TRUE, F, G, Node, X, conj, disj, eventually,
                               globally, is_cosafe, is_safe, negate, nxt, propositions, rebuild,
                               show)
 

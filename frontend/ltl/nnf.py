@@ -28,8 +28,8 @@ import itertools
 import weakref
 from typing import Callable, Iterable
 
-from frontend.prism_ast import Binary, Expr, Literal, Unary
-from frontend.props import (And, Atom, BoolConst, Eventually, Formula, Globally, Iff, Implies,
+from almostsure.frontend.prism_ast import Binary, Expr, Literal, Unary
+from almostsure.frontend.props import (And, Atom, BoolConst, Eventually, Formula, Globally, Iff, Implies,
                             Next, Not, Or, Release, StrongRelease, Until, WeakUntil, Xor,
                             show_expr)
 

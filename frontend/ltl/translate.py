@@ -33,17 +33,17 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Callable, Hashable, Iterable, Sequence
 
-from frontend.automata.cleanup import minimize
-from frontend.automata.emerson_lei import (Acc, AndAcc, ELAutomaton, Fin, Inf, Letter, OrAcc,
+from almostsure.frontend.automata.cleanup import minimize
+from almostsure.frontend.automata.emerson_lei import (Acc, AndAcc, ELAutomaton, Fin, Inf, Letter, OrAcc,
                                            acc_and, acc_or, all_letters, restrict_colours)
-from frontend.automata.graph import strongly_connected_components
-from frontend.automata.zielonka import to_parity
-from frontend.ir import Automaton
-from frontend.ltl.master import MasterMonitor
-from frontend.ltl.monitors import Leaf, Monitor, Tree, decompose
-from frontend.ltl.nnf import AND, elementary_atoms, to_nnf
-from frontend.prism_ast import Expr
-from frontend.props import Formula
+from almostsure.frontend.automata.graph import strongly_connected_components
+from almostsure.frontend.automata.zielonka import to_parity
+from almostsure.frontend.ir import Automaton
+from almostsure.frontend.ltl.master import MasterMonitor
+from almostsure.frontend.ltl.monitors import Leaf, Monitor, Tree, decompose
+from almostsure.frontend.ltl.nnf import AND, elementary_atoms, to_nnf
+from almostsure.frontend.prism_ast import Expr
+from almostsure.frontend.props import Formula
 
 
 def atoms(formula: Formula) -> tuple[str, ...]:

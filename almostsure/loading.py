@@ -15,32 +15,31 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
-from explicit.cobuchi import normalise
-from explicit.ltl_product import automaton_product, letter_of
-from explicit.objective import (Objective, apply_objective, classify, state_priorities,
+from almostsure.frontend.priorities import normalise
+from almostsure.explicit.ltl_product import automaton_product, letter_of
+from almostsure.explicit.objective import (Objective, apply_objective, classify, state_priorities,
                                 states_satisfying, with_priorities)
-from explicit.prism_build import build_explicit, parse_constants
-from explicit.solver import fast_path
+from almostsure.explicit.prism_build import build_explicit, parse_constants
+from almostsure.explicit.solver import fast_path
 
-from .automata.cleanup import minimize
-from .automata.hoa import read_hoa
-from .automata.zielonka import to_parity
-from .cassandra import read_cassandra
-from .drn import read_drn
-from .errors import InputError, print_warnings
-from .limits import positive_integer
-from .ir import Automaton, ExplicitModel, ExplicitPomdp
-from .ltl.translate import atom_expressions, atoms, translate
-from .pps import read_pps
-from .prism_ast import Expr
-from .prism_parser import read_program
-from .prism_semantics import model_formulas
-from .props import Atom, Formula, Property, parse_ltl, parse_property, probability_reading, \
+from almostsure.frontend.automata.cleanup import minimize
+from almostsure.frontend.automata.hoa import read_hoa
+from almostsure.frontend.automata.zielonka import to_parity
+from almostsure.frontend.cassandra import read_cassandra
+from almostsure.frontend.drn import read_drn
+from almostsure.frontend.errors import InputError, print_warnings
+from almostsure.frontend.formats import PRISM_SUFFIXES
+from almostsure.frontend.ir import Automaton, ExplicitModel, ExplicitPomdp
+from almostsure.frontend.ltl.translate import atom_expressions, atoms, translate
+from almostsure.frontend.pps import read_pps
+from almostsure.frontend.prism_ast import Expr
+from almostsure.frontend.prism_parser import read_program
+from almostsure.frontend.prism_semantics import model_formulas
+from almostsure.frontend.props import Atom, Formula, Property, parse_ltl, parse_property, probability_reading, \
     read_properties, select_property, show
-from .spot_backend import spot_translate
-from .textfile import listing
+from almostsure.frontend.spot_backend import spot_translate
+from almostsure.frontend.textfile import listing
 
-PRISM_SUFFIXES = (".prism", ".nm", ".pm")
 
 
 @dataclass(frozen=True)
@@ -74,50 +73,6 @@ class Loaded:
             rows[s][a] if s < len(rows) and frozenset(t for t, _ in rows[s][a]) == succ
             else tuple((t, 1 / len(succ)) for t in sorted(succ))
             for a, succ in enumerate(g.successors[s])) for s in range(g.num_states))
-
-
-def add_model_arguments(parser: argparse.ArgumentParser) -> None:
-    """The model file argument and the options that say how to read it and what to check."""
-    parser.add_argument("file", help="model file: PRISM language (.prism, .nm, .pm), Cassandra "
-                                     "(.pomdp), Storm's DRN (.drn), or the PPS format of the "
-                                     "ICRA 2015 tool")
-    group = parser.add_argument_group("model and objective")
-    group.add_argument("--const", "-const", "--constants", action="append", default=[],
-                       metavar="N=4,M=2", help="values of the model's undefined constants "
-                                               "(-const as in PRISM, --constants as in Storm)")
-    group.add_argument("--prop", metavar="PROPERTY", action="append",
-                       help="the property, e.g. 'Pmax=? [\"notbad\" U \"goal\"]' (check: "
-                            "repeat it to check several)")
-    group.add_argument("--props", metavar="FILE.props", help="a PRISM properties file")
-    group.add_argument("--property", metavar="NAME_OR_INDEX",
-                       help="which property of --props (its name, or its 1-based index; "
-                            "default: the only one)")
-    group.add_argument("--ltl", metavar="FORMULA",
-                       help="LTL objective, e.g. 'G F \"a\" & G F \"c\"' (atoms: quoted "
-                            "labels, or Boolean expressions over variables)")
-    group.add_argument("--ltl-backend", choices=("own", "spot"), default="own",
-                       help="translate LTL with our own translator (default) or with Spot "
-                            "(needs the peers extra)")
-    group.add_argument("--hoa", metavar="FILE.hoa",
-                       help="objective as a deterministic automaton in HOA format; its "
-                            "atomic propositions name labels of the model")
-    group.add_argument("--parity", metavar="EXPR",
-                       help="PRISM models: a priority for every state, as an integer "
-                            "expression over the model's variables (min-even parity)")
-    group.add_argument("--target", metavar="S1,S2",
-                       help="Cassandra models: reach one of these states (file state names)")
-    group.add_argument("--avoid", metavar="S1,S2",
-                       help="Cassandra models: never visit these states before the target")
-    group.add_argument("--no-fix-deadlocks", action="store_true",
-                       help="PRISM models: a state without enabled command is an error "
-                            "(default: it gets a self-loop, as in PRISM)")
-    group.add_argument("--disabled-to-sink", action="store_true",
-                       help="PRISM models: allow states with the same observation to enable "
-                            "different actions; playing a disabled action then loses")
-    group.add_argument("--max-states", type=positive_integer, metavar="N",
-                       help="explicit engine: stop cleanly (exit status 3) when building the "
-                            "model, the belief supports or the belief product creates more "
-                            "than N states (default: no limit)")
 
 
 def load_model(args: argparse.Namespace) -> Loaded:

@@ -15,28 +15,28 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
-from explicit.objective import PRIORITY_EXPECTED, classify
-from explicit.prism_build import parse_constants
-from frontend.prism_ast import Binary, Expr, Literal
-from symbolic.automaton import automaton_product, produced_letters
-from symbolic.backend import pick
-from symbolic.compile import SymbolicPomdp
-from symbolic.model import SymbolicModel
-from symbolic.objective import StateSet, apply_objective, with_priorities
-from symbolic.prism_encode import encode_prism
+from almostsure.explicit.objective import PRIORITY_EXPECTED, classify
+from almostsure.explicit.prism_build import parse_constants
+from almostsure.frontend.prism_ast import Binary, Expr, Literal
+from almostsure.symbolic.automaton import automaton_product, produced_letters
+from almostsure.symbolic.backend import pick
+from almostsure.symbolic.compile import SymbolicPomdp
+from almostsure.symbolic.model import SymbolicModel
+from almostsure.symbolic.objective import StateSet, apply_objective, with_priorities
+from almostsure.symbolic.prism_encode import encode_prism
 
-from .automata.cleanup import minimize
-from .automata.hoa import read_hoa
-from .automata.zielonka import to_parity
-from .errors import InputError, print_warnings
-from .ir import Automaton
+from almostsure.frontend.automata.cleanup import minimize
+from almostsure.frontend.automata.hoa import read_hoa
+from almostsure.frontend.automata.zielonka import to_parity
+from almostsure.frontend.errors import InputError, print_warnings
+from almostsure.frontend.ir import Automaton
 from .loading import (automaton_labels, only_one_objective, option_expression, printed_warnings,
                       selected_question)
-from .ltl.translate import atom_expressions, atoms, translate
-from .prism_parser import read_program
-from .prism_semantics import model_formulas
-from .props import Formula, parse_ltl, show
-from .spot_backend import spot_translate
+from almostsure.frontend.ltl.translate import atom_expressions, atoms, translate
+from almostsure.frontend.prism_parser import read_program
+from almostsure.frontend.prism_semantics import model_formulas
+from almostsure.frontend.props import Formula, parse_ltl, show
+from almostsure.frontend.spot_backend import spot_translate
 
 MAX_PRIORITY = 64
 """Largest priority a --parity expression may take on the symbolic path (values are found

@@ -22,10 +22,8 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from .errors import InputError
-from .loading import printed_warnings
-from .outputs import OUTPUT_OPTIONS as _OUTPUTS
-from .props import read_properties
+from almostsure.frontend.errors import InputError
+from almostsure.frontend.outputs import OUTPUT_OPTIONS as _OUTPUTS
 
 # Exit statuses from the best to the worst answer.
 _SEVERITY = (0, 1, 3, 2)
@@ -43,6 +41,8 @@ def properties_to_check(args: argparse.Namespace) -> list[argparse.Namespace] | 
     """The options of each property to check, or None when there is one (or none) and the
     single-property run applies.  A properties file given after the model, or as the one
     ``--prop`` (Storm's ``--prop FILE``), becomes ``--props``."""
+    from almostsure.frontend.props import read_properties
+    from .loading import printed_warnings
     positional = getattr(args, "props_file", None)
     if args.prop is not None and len(args.prop) == 1 and _is_file(args.prop[0]):
         positional, args.prop = positional or args.prop[0], None
@@ -111,6 +111,7 @@ def _run(options: argparse.Namespace, check: Callable[[argparse.Namespace], int]
 
 def _property_of(options: argparse.Namespace) -> tuple[int, str | None, str]:
     """(1-based index, name, text) of the property ``options`` select."""
+    from almostsure.frontend.props import read_properties
     if options.property is None:
         return options.prop_index + 1, None, options.prop[0]
     props = read_properties(options.props)

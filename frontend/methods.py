@@ -1,6 +1,6 @@
 """Which pipeline answers a parity objective (ALGORITHM.md sections 3 and 8), for both engines.
 
-Given the normalised priorities p and their class (:class:`explicit.cobuchi.PriorityClass`):
+Given the normalised priorities p and their class (:class:`frontend.priorities.PriorityClass`):
 
 * all even / all odd: "trivial" (every controller wins / loses);
 * p(S) = {0, 1}: the fast paths of section 8, "reach" when T = p^-1(0) is closed under every
@@ -15,7 +15,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Iterable
 
-from .cobuchi import PriorityClass
+from .priorities import PriorityClass
 
 METHODS = ("auto", "general", "reach", "buchi")
 

@@ -1,0 +1,7 @@
+"""``python -m almostsure``: the command line."""
+
+import sys
+
+from almostsure.cli import main
+
+sys.exit(main())
