@@ -21,7 +21,6 @@ import time
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
-sys.path.insert(0, str(HERE.parent))
 
 from almostsure.frontend.automata.hoa import write_hoa  # noqa: E402
 from almostsure.frontend.prism_ast import Name, Pos  # noqa: E402

@@ -154,7 +154,10 @@ class Evaluator:
             if e.name not in self.formulas:
                 self.formulas[e.name] = self.value(sem.formulas[e.name].expr)
             return self.formulas[e.name]
-        return self.variable(sem.variables[e.name])
+        var = sem.variables[e.name]
+        if var.type != "bool":
+            self.check_size(var.high - var.low + 1, e.pos)
+        return self.variable(var)
 
     def quoted_name(self, name: str) -> Value:
         """A label or observable: the model's definition, or the given truth set."""

@@ -59,7 +59,8 @@ from hypothesis import strategies as st
 
 from almostsure.explicit.bruteforce import find_winning_controller
 from almostsure.explicit.check import check_controller
-from almostsure.explicit.cobuchi import PriorityClass, classify, normalise, to_mask_pomdp
+from almostsure.explicit.cobuchi import to_mask_pomdp
+from almostsure.frontend.priorities import PriorityClass, classify, normalise
 from almostsure.explicit.ltl_product import automaton_product
 from almostsure.explicit.objective import KINDS, Objective, apply_objective, states_satisfying, with_priorities
 from almostsure.explicit.solver import fast_path, solve

@@ -22,7 +22,7 @@ import pytest
 
 from differential import random_case
 from almostsure.explicit.check import check_controller
-from almostsure.explicit.cobuchi import normalise
+from almostsure.frontend.priorities import normalise
 from almostsure.explicit.solver import fast_path, solve
 from almostsure.cli import main
 from almostsure.symbolic.antichain import solve_antichain, winning_support

@@ -15,7 +15,7 @@ from hypothesis import strategies as st
 from differential import fully_observable, pomdps
 from almostsure.explicit.bruteforce import find_winning_controller
 from almostsure.explicit.check import check_controller
-from almostsure.explicit.cobuchi import normalise
+from almostsure.frontend.priorities import normalise
 from almostsure.explicit.solver import fast_path, solve
 from almostsure.frontend.ir import ExplicitPomdp
 from mdp_oracle import mdp_parity_wins

@@ -6,10 +6,10 @@ import pytest
 
 from examples import EXAMPLES, pomdp_from_table
 from almostsure.explicit.check import check_controller
-from almostsure.explicit.cobuchi import (INFINITE_LEVEL, PriorityClass, classify, normalise,
-                              parity_to_cobuchi, reduced_size)
+from almostsure.explicit.cobuchi import INFINITE_LEVEL, parity_to_cobuchi
+from almostsure.frontend.priorities import PriorityClass, classify, normalise, reduced_size
 from almostsure.explicit.masks import bits
-from almostsure.explicit.methods import NotApplicable
+from almostsure.frontend.methods import NotApplicable
 from almostsure.explicit.solver import fast_path, solve
 
 
