@@ -210,7 +210,8 @@ class Result:
             from almostsure.symbolic.certificate_data import to_plain
             data = to_plain(self.solution.model, self.certificate, self.name)
             texts["certificate"] = json.dumps(data, indent=1) + "\n"
-        if "shield" in wanted and getattr(self.solution, "product", None) is not None:
+        if "shield" in wanted and self.engine == "explicit" and \
+                getattr(self.solution, "product", None) is not None:
             from almostsure.explicit.explain import shield
             text = json.dumps(shield(self.loaded.pomdp, self.solution.product,
                                      self.solution.region), indent=1)

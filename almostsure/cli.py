@@ -13,6 +13,7 @@ rejects), 130 / 143 interrupted by Ctrl-C / SIGTERM.
 from __future__ import annotations
 
 import argparse
+from dataclasses import replace
 import json
 import random
 import sys
@@ -184,6 +185,8 @@ def _check(args: argparse.Namespace) -> int:
     if args.shield and request.engine == "symbolic":
         raise InputError("--shield is read off the explicit engine's product: use --engine "
                          "explicit", args.file)
+    if args.shield:
+        request = replace(request, engine="explicit")   # auto: the engine that has shields
     display = ProgressDisplay(enabled=not args.quiet and not args.json)
     try:
         with limits(args.timeout, args.max_memory, args.max_nodes), display:

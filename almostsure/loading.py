@@ -17,9 +17,11 @@ from typing import Any
 
 from almostsure.frontend.priorities import normalise
 from almostsure.explicit.ltl_product import automaton_product, letter_of
-from almostsure.explicit.objective import (Objective, apply_objective, classify, state_priorities,
-                                states_satisfying, with_priorities)
-from almostsure.explicit.prism_build import build_explicit, parse_constants
+from almostsure.frontend.objectives import Objective, classify
+from almostsure.explicit.objective import apply_objective, with_priorities
+from almostsure.frontend.state_expressions import state_priorities, states_satisfying
+from almostsure.explicit.prism_build import build_explicit
+from almostsure.frontend.constants import parse_constants
 from almostsure.explicit.solver import fast_path
 
 from almostsure.frontend.automata.cleanup import minimize

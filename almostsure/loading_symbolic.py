@@ -15,8 +15,10 @@ from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from typing import Any
 
-from almostsure.explicit.objective import PRIORITY_EXPECTED, classify
-from almostsure.explicit.prism_build import parse_constants
+from almostsure.frontend.state_expressions import PRIORITY_EXPECTED
+
+from almostsure.frontend.objectives import classify
+from almostsure.frontend.constants import parse_constants
 from almostsure.frontend.prism_ast import Binary, Expr, Literal
 from almostsure.symbolic.automaton import automaton_product, produced_letters
 from almostsure.symbolic.backend import pick
@@ -106,7 +108,7 @@ def _choices(model: SymbolicModel) -> int:
 
 def _priorities(model: SymbolicModel, expr: Expr) -> dict[int, Any]:
     """{k: p^-1(k)} for an integer expression p >= 0 (``--parity``), with the explicit
-    engine's errors (``explicit.objective.state_priorities``)."""
+    engine's errors (``frontend.state_expressions.state_priorities``)."""
     bdd = model.enc.bdd
     model.check(expr, "int", PRIORITY_EXPECTED)
     negative = model.evaluate(Binary("<", expr, Literal(0, expr.pos), expr.pos))

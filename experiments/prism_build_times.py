@@ -86,7 +86,8 @@ COLUMNS = ["file", "constants", "status", "states", "choices", "transitions", "o
 
 def measure_one(file: str, constants: str) -> dict[str, object]:
     """Parse and build one instance with our builder and (if available) Storm."""
-    from almostsure.explicit.prism_build import build_explicit, parse_constants
+    from almostsure.explicit.prism_build import build_explicit
+    from almostsure.frontend.constants import parse_constants
     from almostsure.frontend.errors import InputError
     from almostsure.frontend.prism_parser import parse_program, read_program
 

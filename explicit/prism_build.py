@@ -4,7 +4,7 @@ The semantics are PRISM's (prism/src/parser, prism/src/simulator/Updater.java), 
 Storm where Storm builds the same files:
 
 * Constants come from the file or from ``constants`` (the command-line ``--const N=4``, see
-  :func:`parse_constants`); each is typed (int, double, bool; untyped means int) and may depend
+  :func:`frontend.constants.parse_constants`); each is typed (int, double, bool; untyped means int) and may depend
   on other constants.  Formulas are macros, labels and observables Boolean (labels) or int or
   Boolean (observables) expressions; every expression is type-checked with PRISM's rules
   (``/`` is always double division, ``floor``, ``ceil`` and ``mod`` return ints, ``mod`` of a
@@ -36,13 +36,11 @@ Storm where Storm builds the same files:
 
 from __future__ import annotations
 
-import re
 import time
 from dataclasses import dataclass, field
 from pathlib import PurePath
 from typing import Any, Callable, Mapping
 
-from almostsure.frontend.errors import InputError
 from almostsure.frontend.ir import ExplicitModel
 from almostsure.frontend.limits import check_states
 from almostsure.frontend.prism_ast import Program
@@ -50,10 +48,6 @@ from almostsure.frontend.prism_semantics import (DEADLOCK, PROBABILITY_TOLERANCE
                                       Code, EvalError, Semantics, Var, deadlock_warning,
                                       observation_text, probabilities_ok, show_value)
 
-_INT_VALUE = re.compile(r"[+-]?[0-9]+")
-_DOUBLE_VALUE = re.compile(r"[+-]?([0-9]+(\.[0-9]*)?|\.[0-9]+)([eE][+-]?[0-9]+)?")
-_IDENT = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
-_CONST_FILE = "--const"
 
 
 @dataclass(frozen=True)
@@ -69,37 +63,6 @@ class BuildResult:
     warnings: tuple[str, ...]
     stats: dict
     constants: Mapping[str, int | float | bool] = field(default_factory=dict)
-
-
-# ---- command-line constants ----------------------------------------------------------------
-
-
-def parse_constants(text: str) -> dict[str, str]:
-    """Parse ``N=4,M=2,p=0.5`` into ``{"N": "4", "M": "2", "p": "0.5"}`` (values unchecked).
-
-    Errors are :class:`InputError` in file ``--const`` at line 1 and the column of the item.
-    """
-    result: dict[str, str] = {}
-    if not text.strip():
-        return result
-    offset = 0
-    for item in text.split(","):
-        column = offset + len(item) - len(item.lstrip()) + 1
-        offset += len(item) + 1
-        stripped = item.strip()
-        if "=" not in stripped:
-            shown = f"'{stripped}'" if stripped else "nothing"
-            raise InputError(f"expected NAME=VALUE, found {shown}", _CONST_FILE, 1, column)
-        name, value = (part.strip() for part in stripped.split("=", 1))
-        if not _IDENT.fullmatch(name):
-            raise InputError(f"invalid constant name '{name}', expected an identifier",
-                             _CONST_FILE, 1, column)
-        if not value:
-            raise InputError(f"missing value for constant '{name}'", _CONST_FILE, 1, column)
-        if name in result:
-            raise InputError(f"constant '{name}' is given twice", _CONST_FILE, 1, column)
-        result[name] = value
-    return result
 
 
 # ---- code generation --------------------------------------------------------------------------

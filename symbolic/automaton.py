@@ -38,7 +38,7 @@ from almostsure.frontend.ir import Automaton
 from . import bits, ops
 from .backend import Bdd
 from .encoding import Encoding
-from .fixpoints import reachable
+from .ops import reachable
 from .model import SymbolicModel
 
 Letter = frozenset[str]

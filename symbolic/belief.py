@@ -25,16 +25,29 @@ E_act is kept as a conjunction of its parts (``ops.Relation``): in the full layo
 update and the forced set are both maps of K interleaved bits, and their product has tens of
 millions of nodes on the paper's 4x4 grid.  Only the observations reachable from the initial
 one are kept (a forward fixpoint).
+
+The operators of ALGORITHM.md 6.6 on a belief-observation POMDP ``g``: its states
+v = (o, j) are an observation o and a hidden position j; its edges E(v, alpha, v') are a
+disjunction of :class:`ops.Relation` s (conjunctions kept apart, never multiplied out), and
+Gamma(o, alpha) are its available moves:
+
+    inW'(v')        := W(Obs(v'))                                  (W on the primed copy)
+    AllowR(W)(o, a) := Gamma(o, a) /\ ~\E j, v'. E(v, a, v') /\ ~inW'(v')
+    Pre(W)(o)       := \E a. AllowR(W)(o, a)
+    Apre(W, X)(v)   := W(Obs(v)) /\ \E a. AllowR(W)(Obs(v), a) /\ \E v'. E(v, a, v') /\ X'(v')
+    ObsCover(U)(o)  := \A j. member(o, j) => U(o, j)
+
+Successors of reachable states are reachable, so ~inW' is conjoined with the reachable
+observations: it changes nothing on them and keeps the intermediate BDDs small.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
 
-from . import bits, ops
+from . import backend, bits, ops
 from .backend import Bdd
-from .fixpoints import reachable
-from .ops import Relation
+from .ops import Relation, chain, exist, reachable, relprod, rename
 from .supports import SupportLayout, set_image
 
 
@@ -99,7 +112,7 @@ def _product(layout: SupportLayout, guesses: bool, obs_groups: tuple[str, ...],
         enc.vars(layout.position, primed=True), enc.priming(state_groups),
         enc.unpriming(state_groups), edges, moves, dead, layout.member, initial, initial,
         initial, initial, target, 0)
-    observations, rounds = reachable(initial, lambda o: ops.successors(skeleton, o))
+    observations, rounds = reachable(initial, lambda o: successors(skeleton, o))
     return replace(skeleton, observations=observations, states=observations & layout.member,
                    next_observations=ops.rename(observations, enc.priming(obs_groups)),
                    rounds=rounds)
@@ -148,3 +161,47 @@ def support_product(layout: SupportLayout) -> BeliefPomdp:
     return _product(layout, False, layout.support, ("a",),
                     (Relation.of(layout.member, *layout.trans),), moves, enc.bdd.false, initial,
                     layout.marked["target"])
+
+
+def moves_to(g: BeliefPomdp, source: Bdd) -> Bdd:
+    r"""\E j, j'. source(o, j, a) /\ E(o, j, a, o', j'): the moves (o, a, o') out of ``source``."""
+    qvars = g.hidden_vars | g.next_hidden
+    result = source.bdd.false
+    for relation in g.edges:
+        result |= chain(source, relation, qvars)
+    return result
+
+
+def successors(g: BeliefPomdp, obs: Bdd, allowed: Bdd | None = None) -> Bdd:
+    r"""The observations reached from ``obs`` in one move (of ``allowed`` if given)."""
+    source = obs if allowed is None else obs & allowed
+    return rename(exist(moves_to(g, source), g.obs_vars | g.move_vars), g.from_next)
+
+
+def allow(g: BeliefPomdp, w: Bdd) -> Bdd:
+    r"""AllowR(W)(o, a) = Gamma(o, a) /\ ~\E j, v'. E(v, a, v') /\ ~W'(Obs(v'))."""
+    outside = g.next_observations & ~rename(w, g.to_next)
+    qvars = g.hidden_vars | g.next_vars
+    leaving = w.bdd.false
+    for relation in g.edges:
+        leaving |= chain(outside, relation, qvars, backward=True)
+    return g.moves & ~leaving
+
+
+def pre(g: BeliefPomdp, allowed: Bdd) -> Bdd:
+    r"""Pre(W)(o) = \E a. AllowR(W)(o, a), given ``allowed`` = AllowR(W)."""
+    return exist(allowed, g.move_vars)
+
+
+def apre(g: BeliefPomdp, w: Bdd, allowed: Bdd, x: Bdd) -> Bdd:
+    r"""Apre(W, X)(v) = W(Obs(v)) /\ \E a. AllowR(W)(Obs(v), a) /\ \E v'. E(v, a, v') /\ X'(v')."""
+    x_next = rename(x, g.to_next)
+    reach_x = x.bdd.false
+    for relation in g.edges:
+        reach_x |= chain(x_next, relation, g.next_vars, backward=True)
+    return w & relprod(allowed, reach_x, g.move_vars)
+
+
+def obs_cover(g: BeliefPomdp, u: Bdd) -> Bdd:
+    r"""ObsCover(U)(o) = \A j. member(o, j) => U(o, j)."""
+    return backend.or_forall(~g.member, u, g.hidden_vars)

@@ -15,10 +15,11 @@ from collections.abc import Callable
 
 from almostsure.frontend.ir import Controller
 
-from . import bits, ops
+from . import belief, bits, ops
 from .belief import BeliefPomdp
 from .compile import StateCode, SymbolicPomdp
-from .fixpoints import Winning, reachable
+from .fixpoints import Winning
+from .ops import reachable
 
 Key = tuple[int, ...]
 
@@ -79,7 +80,7 @@ def extract(g: SymbolicPomdp, gh: BeliefPomdp, win: Winning) -> Controller:
     """The controller of 7.1 on G (``gh`` is G-hat of H, or the support product of G); it
     names actions and observations as G does."""
     enc, allowed = gh.layout.enc, win.allowed
-    seen, _ = reachable(gh.initial, lambda o: ops.successors(gh, o, allowed))
+    seen, _ = reachable(gh.initial, lambda o: belief.successors(gh, o, allowed))
     if gh.guesses:
         phase = enc.var("phase", 0)
         fixed = enc.vars(["phase"]) | enc.vars(["phase"], primed=True) | enc.vars(["rho"])
@@ -89,7 +90,7 @@ def extract(g: SymbolicPomdp, gh: BeliefPomdp, win: Winning) -> Controller:
     actions: dict[Key, set[int]] = {}
     for *key, a in enc.rows(ops.exist(act & allowed, fixed), obs + ["a"]):
         actions.setdefault(tuple(key), set()).add(a)
-    moved = ops.exist(ops.moves_to(gh, act & allowed), fixed)
+    moved = ops.exist(belief.moves_to(gh, act & allowed), fixed)
     succ: dict[tuple[Key, int], list[Key]] = {}
     n = len(obs)
     for row in enc.rows(moved, obs + ["a"] + [(c, True) for c in obs]):

@@ -24,7 +24,7 @@ from typing import Any
 from . import ops
 from .backend import Bdd
 from .compile import SymbolicPomdp
-from .fixpoints import reachable
+from .ops import reachable
 
 MAX_LISTED = 100
 """At most this many states of a belief are named (``belief_states`` gives the size)."""

@@ -1,6 +1,6 @@
 r"""Fixpoints on BDDs (ALGORITHM.md 6.2, 6.3 and 6.9), one short function each.
 
-The operators Allow, Pre, Apre and ObsCover are those of :mod:`symbolic.ops`.  Least
+The operators Allow, Pre, Apre and ObsCover are those of :mod:`symbolic.belief`.  Least
 fixpoints run by frontiers: Apre(Z, X) distributes over unions in X, so each round only
 needs the predecessors of the states that are new.  Every function reports its rounds and
 the largest iterate (in BDD nodes) in ``stats``.
@@ -10,13 +10,10 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
 
-from . import budget, ops
+from . import belief
 from .backend import Bdd, nodes
-
-if TYPE_CHECKING:
-    from .belief import BeliefPomdp
+from .belief import BeliefPomdp
 
 
 @dataclass(frozen=True)
@@ -28,27 +25,14 @@ class Winning:
     stats: dict[str, int] = field(default_factory=dict)
 
 
-def reachable(initial: Bdd, post: Callable[[Bdd], Bdd]) -> tuple[Bdd, int]:
-    r"""mu X. initial \/ post(X); returns X and the number of rounds (each round checks the
-    time budget of ``budget.within``, if one is set)."""
-    x = frontier = initial
-    rounds = 0
-    while frontier != initial.bdd.false:
-        budget.check({"rounds": rounds})
-        rounds += 1
-        frontier = post(frontier) & ~x
-        x |= frontier
-    return x, rounds
-
-
 def safe_region(g: BeliefPomdp) -> Winning:
     r"""W_safe = nu W. Live /\ Pre(W), Live = {o | Gamma(o) != {}} = ~Dead   (6.2)."""
     w = g.observations & ~g.dead
     rounds, peak = 0, 0
     while True:
         rounds += 1
-        allowed = ops.allow(g, w)
-        w_next = w & ops.pre(g, allowed)
+        allowed = belief.allow(g, w)
+        w_next = w & belief.pre(g, allowed)
         peak = max(peak, nodes(w), nodes(allowed))
         if w_next == w:
             return Winning(w, allowed, {"rounds": rounds, "peak_iterate_nodes": peak})
@@ -61,7 +45,7 @@ def positive_reach(g: BeliefPomdp, z: Bdd, allowed: Bdd, start: Bdd) -> tuple[Bd
     rounds, peak = 0, nodes(start)
     while frontier != start.bdd.false:
         rounds += 1
-        frontier = ops.apre(g, z, allowed, frontier) & ~x
+        frontier = belief.apre(g, z, allowed, frontier) & ~x
         x |= frontier
         peak = max(peak, nodes(x))
     return x, rounds, peak
@@ -72,11 +56,11 @@ def _outer(g: BeliefPomdp, z: Bdd, start_of: Callable[[Bdd, Bdd], Bdd]) -> Winni
     rounds = inner = peak = 0
     while True:
         rounds += 1
-        allowed = ops.allow(g, z)
+        allowed = belief.allow(g, z)
         x, steps, top = positive_reach(g, z, allowed, start_of(z, allowed))
         inner += steps
         peak = max(peak, top, nodes(z), nodes(allowed))
-        z_next = z & ops.obs_cover(g, x)
+        z_next = z & belief.obs_cover(g, x)
         if z_next == z:
             return Winning(z, allowed, {"rounds": rounds, "inner_rounds": inner,
                                         "peak_iterate_nodes": peak})
@@ -95,4 +79,4 @@ def almost_sure_reach(g: BeliefPomdp, target: Bdd, within: Bdd) -> Winning:
 def almost_sure_buchi(g: BeliefPomdp, target: Bdd, within: Bdd) -> Winning:
     r"""Z* = nu Z. W /\ ObsCover( mu X. (T /\ (Z /\ Pre(Z)) o Obs) \/ Apre(Z, X) )   (6.9,
     Buchi, with W = all observations or a set known to contain Z*)."""
-    return _outer(g, within, lambda z, allowed: target & z & ops.pre(g, allowed))
+    return _outer(g, within, lambda z, allowed: target & z & belief.pre(g, allowed))

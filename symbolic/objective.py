@@ -18,7 +18,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 from dataclasses import dataclass
 
-from almostsure.explicit.objective import SINK, fresh_name
+from almostsure.frontend.objectives import SINK, fresh_name
 
 from . import bits, ops
 from .backend import Bdd
@@ -29,7 +29,7 @@ from .model import SymbolicModel
 
 @dataclass(frozen=True)
 class StateSet:
-    """A set of states as a BDD, with the set operations ``explicit.objective.classify``
+    """A set of states as a BDD, with the set operations ``frontend.objectives.classify``
     uses (``-``, ``&``, ``|``, emptiness; an empty Python set, the default of an
     ``Objective``, counts as the empty set)."""
 

@@ -1,32 +1,17 @@
 r"""Relational operations: the only callers of and_exists / or_forall / let (BDD.md 6.1).
 
-Generic steps (quantification, renaming, images, partitioned relational products) used by
-every stage, and the operators of ALGORITHM.md 6.6 on a belief-observation POMDP ``g``
-(:class:`symbolic.belief.BeliefPomdp`).  Its states v = (o, j) are an observation o and a
-hidden position j; its edges E(v, alpha, v') are a disjunction of :class:`Relation` s
-(conjunctions kept apart, never multiplied out), and Gamma(o, alpha) are its available moves:
-
-    inW'(v')        := W(Obs(v'))                                  (W on the primed copy)
-    AllowR(W)(o, a) := Gamma(o, a) /\ ~\E j, v'. E(v, a, v') /\ ~inW'(v')
-    Pre(W)(o)       := \E a. AllowR(W)(o, a)
-    Apre(W, X)(v)   := W(Obs(v)) /\ \E a. AllowR(W)(Obs(v), a) /\ \E v'. E(v, a, v') /\ X'(v')
-    ObsCover(U)(o)  := \A j. member(o, j) => U(o, j)
-
-Successors of reachable states are reachable, so ~inW' is conjoined with the reachable
-observations: it changes nothing on them and keeps the intermediate BDDs small.
+Generic steps (quantification, renaming, images, partitioned relational products, the
+forward closure :func:`reachable`) used by every stage; the operators of ALGORITHM.md 6.6
+built from them live with the belief-observation POMDP (:mod:`symbolic.belief`).
 """
 
 from __future__ import annotations
 
-from collections.abc import Collection, Mapping
+from collections.abc import Callable, Collection, Mapping
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
-from . import backend
+from . import backend, budget
 from .backend import Bdd
-
-if TYPE_CHECKING:
-    from .belief import BeliefPomdp
 
 
 @dataclass(frozen=True)
@@ -97,45 +82,14 @@ def image(relation: Bdd, u: Bdd, qvars: Collection[str], unprime: Mapping[str, s
     return rename(relprod(u, relation, qvars), unprime)
 
 
-def moves_to(g: BeliefPomdp, source: Bdd) -> Bdd:
-    r"""\E j, j'. source(o, j, a) /\ E(o, j, a, o', j'): the moves (o, a, o') out of ``source``."""
-    qvars = g.hidden_vars | g.next_hidden
-    result = source.bdd.false
-    for relation in g.edges:
-        result |= chain(source, relation, qvars)
-    return result
-
-
-def successors(g: BeliefPomdp, obs: Bdd, allowed: Bdd | None = None) -> Bdd:
-    r"""The observations reached from ``obs`` in one move (of ``allowed`` if given)."""
-    source = obs if allowed is None else obs & allowed
-    return rename(exist(moves_to(g, source), g.obs_vars | g.move_vars), g.from_next)
-
-
-def allow(g: BeliefPomdp, w: Bdd) -> Bdd:
-    r"""AllowR(W)(o, a) = Gamma(o, a) /\ ~\E j, v'. E(v, a, v') /\ ~W'(Obs(v'))."""
-    outside = g.next_observations & ~rename(w, g.to_next)
-    qvars = g.hidden_vars | g.next_vars
-    leaving = w.bdd.false
-    for relation in g.edges:
-        leaving |= chain(outside, relation, qvars, backward=True)
-    return g.moves & ~leaving
-
-
-def pre(g: BeliefPomdp, allowed: Bdd) -> Bdd:
-    r"""Pre(W)(o) = \E a. AllowR(W)(o, a), given ``allowed`` = AllowR(W)."""
-    return exist(allowed, g.move_vars)
-
-
-def apre(g: BeliefPomdp, w: Bdd, allowed: Bdd, x: Bdd) -> Bdd:
-    r"""Apre(W, X)(v) = W(Obs(v)) /\ \E a. AllowR(W)(Obs(v), a) /\ \E v'. E(v, a, v') /\ X'(v')."""
-    x_next = rename(x, g.to_next)
-    reach_x = x.bdd.false
-    for relation in g.edges:
-        reach_x |= chain(x_next, relation, g.next_vars, backward=True)
-    return w & relprod(allowed, reach_x, g.move_vars)
-
-
-def obs_cover(g: BeliefPomdp, u: Bdd) -> Bdd:
-    r"""ObsCover(U)(o) = \A j. member(o, j) => U(o, j)."""
-    return backend.or_forall(~g.member, u, g.hidden_vars)
+def reachable(initial: Bdd, post: Callable[[Bdd], Bdd]) -> tuple[Bdd, int]:
+    r"""mu X. initial \/ post(X); returns X and the number of rounds (each round checks the
+    time budget of ``budget.within``, if one is set)."""
+    x = frontier = initial
+    rounds = 0
+    while frontier != initial.bdd.false:
+        budget.check({"rounds": rounds})
+        rounds += 1
+        frontier = post(frontier) & ~x
+        x |= frontier
+    return x, rounds

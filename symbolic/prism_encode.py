@@ -39,7 +39,7 @@ from functools import partial
 from itertools import product
 from pathlib import PurePath
 
-from almostsure.explicit.objective import FORMULA_EXPECTED, check_expression
+from almostsure.frontend.state_expressions import FORMULA_EXPECTED, check_expression
 from almostsure.frontend.errors import InputError
 from almostsure.frontend.limits import LimitReached
 from almostsure.frontend.prism_ast import Assignment as Update, Command, Expr, Pos, Program
@@ -52,7 +52,7 @@ from .backend import Bdd, live_nodes, new_bdd, pick
 from .compile import StateCode
 from .encoding import Encoding
 from .expressions import MAX_VALUES, Evaluator, Value, constant, masked, refile
-from .fixpoints import reachable
+from .ops import reachable
 from .model import SymbolicModel
 
 Assignment = dict[str, bool]
@@ -516,7 +516,7 @@ def _evaluate(sem: Semantics, enc: Encoding, variables: list[Var], labels: Mappi
 
 def _check(sem: Semantics, variables: list[Var], labels: Mapping[str, Bdd], file: str,
            expr: Expr, kind: str, wrong: str) -> None:
-    """``explicit.objective.check_expression`` on this model: the explicit engine's messages
+    """``frontend.state_expressions.check_expression`` on this model: the explicit engine's messages
     for unknown names and labels and for types (``kind``, ``wrong``) in a property."""
     check_expression(expr, kind, wrong, [v.name for v in variables],
                      [v.init for v in variables], list(labels),

@@ -19,15 +19,15 @@ from almostsure.frontend.priorities import PriorityClass, classify, reduced_coun
 from almostsure.frontend.methods import NotApplicable, choose_method
 from almostsure.frontend.ir import Controller, ExplicitPomdp
 
-from . import backend, ops
+from . import backend, belief, ops
 from .backend import Bdd
 from .belief import BeliefPomdp, guess_product, support_product
 from .cobuchi import cobuchi_as_is, normalised, parity_to_cobuchi
 from .compile import SymbolicPomdp, compile_explicit
 from .controller import extract, uniform_controller
-from .fixpoints import (Winning, almost_sure_buchi, almost_sure_reach, reachable,
-                        safe_region)
+from .fixpoints import Winning, almost_sure_buchi, almost_sure_reach, safe_region
 from .layouts import LAYOUTS, LISTED_LIMIT, LISTED_STATES
+from .ops import reachable
 from .supports import layout as build_layout
 from .antichain import solve_antichain, winning_support
 from .budget import OverBudget
@@ -215,7 +215,7 @@ def _product_stats(run: _Run, gh: BeliefPomdp) -> None:
     have the same moves): where that observation is reached again, it counts one more."""
     supports = gh.layout
     observations = gh.count(gh.observations, hidden=False)
-    if gh.guesses and ops.successors(gh, gh.observations) & gh.initial != gh.layout.enc.bdd.false:
+    if gh.guesses and belief.successors(gh, gh.observations) & gh.initial != gh.layout.enc.bdd.false:
         observations += 1
     run.stats.update(supports=supports.num_supports, max_support=supports.max_support,
                      product_states=gh.count(gh.action_states),
@@ -277,7 +277,7 @@ def _solve_fast(m: SymbolicPomdp, layout: str, method: str,
         gh = support_product(supports)
     _product_stats(run, gh)
     with run.phase("fixpoints"):
-        within = gh.observations & ops.obs_cover(gh, supports.marked["alive"])
+        within = gh.observations & belief.obs_cover(gh, supports.marked["alive"])
         win = (almost_sure_reach(gh, gh.target, within) if method == "reach"
                else almost_sure_buchi(gh, gh.target, within))
     run.iterations.update({f"{method}_{k}": v for k, v in win.stats.items()})

@@ -49,9 +49,9 @@ from . import backend, bits, ops
 from .backend import Bdd
 from .compile import StateCode, SymbolicPomdp
 from .encoding import Encoding
-from .fixpoints import reachable
+from .ops import reachable
 
-from .layouts import GUESS_LAYOUTS, SUPPORT_LAYOUTS as LAYOUTS
+from .layouts import SUPPORT_LAYOUTS as LAYOUTS
 
 CLUSTER_NODES = 10_000
 """Largest conjunction of per-bit parts of a set image kept as one part (measured on the

@@ -62,7 +62,9 @@ from almostsure.explicit.check import check_controller
 from almostsure.explicit.cobuchi import to_mask_pomdp
 from almostsure.frontend.priorities import PriorityClass, classify, normalise
 from almostsure.explicit.ltl_product import automaton_product
-from almostsure.explicit.objective import KINDS, Objective, apply_objective, states_satisfying, with_priorities
+from almostsure.frontend.objectives import KINDS, Objective
+from almostsure.explicit.objective import apply_objective, with_priorities
+from almostsure.frontend.state_expressions import states_satisfying
 from almostsure.explicit.solver import fast_path, solve
 from almostsure.frontend.ir import Controller, ExplicitModel, ExplicitPomdp
 from almostsure.frontend.limits import StateLimitReached
@@ -74,7 +76,7 @@ from almostsure.frontend.props import (And, Atom, BoolConst, Eventually, Formula
 from mdp_oracle import mdp_parity_wins
 from almostsure.symbolic.solver import solve_symbolic
 from almostsure.symbolic.solver import LAYOUTS as SOLVER_LAYOUTS
-from almostsure.symbolic.supports import GUESS_LAYOUTS
+from almostsure.symbolic.layouts import GUESS_LAYOUTS
 
 LAYOUTS = tuple(layout for layout in SOLVER_LAYOUTS if layout != "auto")
 """Every layout of the symbolic engine ("auto" only chooses among them)."""

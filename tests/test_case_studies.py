@@ -39,7 +39,7 @@ from pathlib import Path
 
 import pytest
 
-from almostsure.explicit.objective import state_priorities
+from almostsure.frontend.state_expressions import state_priorities
 from almostsure.explicit.prism_build import build_explicit
 from almostsure.cli import main
 from almostsure.frontend.pps import read_pps

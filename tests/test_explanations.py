@@ -28,7 +28,7 @@ from pathlib import Path
 import pytest
 
 import test_symbolic_prism as suite
-from almostsure.explicit.objective import SINK
+from almostsure.frontend.objectives import SINK
 from almostsure.explicit.explain import explain_no, sure_losses
 from almostsure.symbolic.compile import compile_explicit
 from almostsure.symbolic.explain import explain_no as symbolic_explain

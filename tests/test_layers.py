@@ -1,9 +1,9 @@
 """Layers import one way: every module's imports (at any depth of the file) obey the "May
 import:" line of its folder's README, and symbolic/ has no import circle.
 
-A README rule is a list of backticked names; `name` allows that module and everything under
-it, `name` (in `file.py` only) allows it in that file only; the standard library is always
-allowed.  The application folder ``almostsure/`` may import anything of the package.
+A README rule is a list of backticked names (up to the word "Never", which starts what is
+forbidden); `name` allows that module and everything under it, `name` (in `file.py` only)
+allows it in that file only; the standard library is always allowed.  The application folder ``almostsure/`` may import anything of the package.
 """
 
 from __future__ import annotations
@@ -27,7 +27,7 @@ def rules(readme: Path) -> list[tuple[str, str | None]]:
     """(module, file or None) pairs of the README's "May import:" paragraph."""
     text = readme.read_text()
     start = text.index("May import:")
-    paragraph = text[start:].split("\n\n", 1)[0]
+    paragraph = text[start:].split("\n\n", 1)[0].split("Never", 1)[0]
     return [(module, only or None) for module, only in _RULE.findall(paragraph)]
 
 

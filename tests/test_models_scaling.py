@@ -29,7 +29,7 @@ from pathlib import Path
 import pytest
 
 import test_case_studies as case_studies
-from almostsure.explicit.objective import state_priorities
+from almostsure.frontend.state_expressions import state_priorities
 from almostsure.explicit.prism_build import build_explicit
 from almostsure.frontend.pps import read_pps
 from almostsure.frontend.prism_parser import read_program

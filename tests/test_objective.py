@@ -7,8 +7,11 @@ from typing import Mapping
 
 import pytest
 
-from almostsure.explicit.objective import (Objective, apply_objective, classify, constant_values,
-                                states_satisfying)
+from almostsure.frontend.objectives import Objective, classify
+
+from almostsure.explicit.objective import apply_objective
+
+from almostsure.frontend.state_expressions import constant_values, states_satisfying
 from almostsure.explicit.solver import solve
 from almostsure.frontend.errors import InputError
 from almostsure.frontend.ir import ExplicitModel

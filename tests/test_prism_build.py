@@ -10,7 +10,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from conftest import external_models_dir
-from almostsure.explicit.prism_build import BuildResult, build_explicit, parse_constants
+from almostsure.explicit.prism_build import BuildResult, build_explicit
+from almostsure.frontend.constants import parse_constants
 from almostsure.frontend.errors import InputError
 from almostsure.frontend.ir import ExplicitModel
 from almostsure.frontend.prism_parser import parse_program, read_program

@@ -8,8 +8,9 @@ from pathlib import Path
 
 import pytest
 
-from almostsure.explicit.objective import states_satisfying
-from almostsure.explicit.prism_build import BuildResult, build_explicit, parse_constants
+from almostsure.frontend.state_expressions import states_satisfying
+from almostsure.explicit.prism_build import BuildResult, build_explicit
+from almostsure.frontend.constants import parse_constants
 from almostsure.frontend.errors import InputError
 from almostsure.frontend.prism_ast import LabelRef, Pos
 from almostsure.frontend.prism_parser import parse_program, read_program

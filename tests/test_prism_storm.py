@@ -33,7 +33,9 @@ from pathlib import Path
 
 import pytest
 
-from almostsure.explicit.prism_build import build_explicit, parse_constants
+from almostsure.explicit.prism_build import build_explicit
+
+from almostsure.frontend.constants import parse_constants
 from almostsure.cli import main
 from almostsure.frontend.drn import read_drn
 from almostsure.frontend.errors import InputError

@@ -32,7 +32,8 @@ from almostsure.symbolic.encoding import Encoding
 from almostsure.symbolic.fixpoints import almost_sure_reach, safe_region
 from almostsure.frontend.methods import NotApplicable
 from almostsure.symbolic.solver import solve_symbolic
-from almostsure.symbolic.supports import GUESS_LAYOUTS, LAYOUTS, layout, reachable_states
+from almostsure.symbolic.layouts import GUESS_LAYOUTS
+from almostsure.symbolic.supports import LAYOUTS, layout, reachable_states
 from test_random import pomdps
 from test_table1 import ROWS, VERDICTS
 

@@ -21,7 +21,7 @@ from hypothesis import strategies as st
 
 from almostsure.explicit.ltl_product import automaton_product as explicit_product
 from almostsure.explicit.ltl_product import letter_of
-from almostsure.explicit.objective import states_satisfying
+from almostsure.frontend.state_expressions import states_satisfying
 from almostsure.explicit.prism_build import build_explicit
 from almostsure.frontend.ir import Automaton, ExplicitModel
 from almostsure.frontend.ltl.translate import atom_expressions, atoms, translate
