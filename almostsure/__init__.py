@@ -6,3 +6,9 @@ The package is the application layer: the library API (this module) and the comm
 """
 
 __version__ = "0.1.0"
+
+from .api import (ENGINES, Request, Result, Simulation, Verification, WitnessRejected, check,
+                  choose_engine, simulation, solve, verify)
+
+__all__ = ["ENGINES", "Request", "Result", "Simulation", "Verification", "WitnessRejected",
+           "check", "choose_engine", "simulation", "solve", "verify", "__version__"]

@@ -20,7 +20,6 @@ import time
 from contextlib import contextmanager
 from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass, field, fields
-from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from almostsure.frontend.controller_dot import controller_to_dot
@@ -30,6 +29,9 @@ from almostsure.frontend.formats import format_of
 from almostsure.frontend.ir import Controller
 from almostsure.frontend.limits import LimitReached, Limits, peak_resident_mb
 from almostsure.frontend.outputs import OUTPUT_OPTIONS, OutputSet
+from almostsure.frontend.report import verdict_reason
+
+from .explanation import explanation, has_sink, objective_text
 
 
 if TYPE_CHECKING:
@@ -130,6 +132,9 @@ class Result:
     checked: bool | None
     check_message: str
     times: dict[str, float]
+    explanation: dict[str, Any] | None = None
+    """On NO: the steps (actions, observations) to a belief from which nothing wins, that
+    belief as a list of states, and the text (``almostsure.explanation``)."""
 
     @property
     def verdict(self) -> bool:
@@ -160,25 +165,26 @@ class Result:
         return getattr(self.solution, "certificate", None)
 
     @property
-    def explanation(self) -> list[str]:
-        """Why NO, as steps of the explicit engine's belief product (empty otherwise)."""
-        product = getattr(self.solution, "product", None)
-        if self.verdict or product is None:
-            return []
-        from almostsure.explicit.explain import why_not
-        return why_not(self.loaded.pomdp, product, self.solution.region)
+    def why(self) -> str:
+        """What the verdict says of the objective as the user wrote it."""
+        return verdict_reason(self.verdict, objective_text(self.loaded, self.request))
 
     def to_dict(self) -> dict[str, Any]:
         """The ``--json`` object of ``almostsure check``; its keys are documented in the
         README."""
         stats = self.stats
+        info = self.loaded.info
         result = {
             "file": self.request.file,
             "model": self.name,
             "engine": self.engine,
             "method": self.method,
             "verdict": self.verdict,
-            "states": stats["states"],
+            "why": self.why,
+            "explanation": self.explanation,
+            "states": info.get("states", stats["states"]),
+            "sink": has_sink(self.loaded),
+            "parity_states": stats["states"],
             "reduced_states": stats["reduced_states"],
             "supports": stats.get("supports"),
             "max_support": stats.get("max_support"),
@@ -272,9 +278,15 @@ def solve(request: Request, progress: Progress = _quiet) -> Result:
     loaded = choice.loaded
     checked, message, check_time = _check_witness(loaded, solution, request, progress)
     times = {"parse": parse_time, **solution.times, "check": check_time}
+    explained = None
+    if not solution.verdict:
+        progress("explain", solution.stats)
+        t0 = time.perf_counter()
+        explained = explanation(loaded, request)
+        times["explain"] = time.perf_counter() - t0
     times["total"] = time.perf_counter() - start
     return Result(request=request, loaded=loaded, solution=solution, engine=engine,
-                  checked=checked, check_message=message, times=times)
+                  checked=checked, check_message=message, times=times, explanation=explained)
 
 
 def check(file: str, *, timeout: float | None = None, max_memory: float | None = None,

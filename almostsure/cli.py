@@ -15,12 +15,9 @@ from __future__ import annotations
 import argparse
 from dataclasses import replace
 import json
-import random
 import sys
 import time
-from pathlib import Path
 from collections.abc import Sequence
-from typing import Any
 
 from almostsure.frontend.errors import InputError
 from almostsure.frontend.exits import (EXIT_ERROR, EXIT_INTERNAL, EXIT_LIMIT, EXIT_NOT_WINNING,

@@ -52,6 +52,14 @@ class Encoding:
         self.bdd = bdd
         self.groups: dict[str, Group] = {}
 
+    def fork(self) -> Encoding:
+        """The same manager and groups, with later declarations kept apart: each run of the
+        pipeline declares its own layout groups on a fork, so a model can be solved any
+        number of times (a group redeclared with the same bits reuses the variables)."""
+        copy = Encoding(self.bdd)
+        copy.groups = dict(self.groups)
+        return copy
+
     def declare(self, block: Sequence[tuple[str, int, bool]]) -> None:
         """Declare the groups (name, width, primed) of one block, bits interleaved."""
         new = []

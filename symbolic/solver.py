@@ -12,7 +12,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 from almostsure.frontend.priorities import PriorityClass, classify, reduced_count
@@ -169,6 +169,7 @@ def solve_pomdp(m: SymbolicPomdp, layout: str = "hybrid", method: str = "auto",
         layout = choose_layout(m, method)
         if layout == "antichain":
             budget, fallback = antichain_budget(m), True
+    m = replace(m, enc=m.enc.fork())       # this run's layout groups stay its own
     run = _Run(m.enc.bdd, progress, times=dict(times or {}))
     n = int(m.enc.bdd.count(m.states, nvars=len(m.enc.vars(m.state))))
     run.stats.update(states=n, reduced_states=reduced_count(frozenset(m.priority), n),
