@@ -18,7 +18,7 @@ import json
 import random
 import time
 from contextlib import contextmanager
-from collections.abc import Callable, Iterator, Mapping
+from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field, fields
 from typing import TYPE_CHECKING, Any
 
@@ -29,6 +29,7 @@ from almostsure.frontend.formats import format_of
 from almostsure.frontend.ir import Controller
 from almostsure.frontend.limits import LimitReached, Limits, peak_resident_mb
 from almostsure.frontend.outputs import OUTPUT_OPTIONS, OutputSet
+from almostsure.frontend.pipeline import Progress, Solution
 from almostsure.frontend.report import verdict_reason
 
 from .explanation import explanation, has_sink, objective_text
@@ -38,7 +39,6 @@ if TYPE_CHECKING:
     from .loading import Loaded
     from .loading_symbolic import SymbolicLoaded
 
-Progress = Callable[[str, dict[str, Any]], None]
 
 ENGINES = ("auto", "explicit", "symbolic")
 """auto: the antichain layout of the symbolic engine where :func:`choose_engine`'s measured
@@ -127,7 +127,7 @@ class Result:
 
     request: Request
     loaded: Loaded | SymbolicLoaded
-    solution: Any
+    solution: Solution
     engine: str
     checked: bool | None
     check_message: str
@@ -162,7 +162,7 @@ class Result:
 
     @property
     def certificate(self) -> Any:
-        return getattr(self.solution, "certificate", None)
+        return self.solution.certificate
 
     @property
     def why(self) -> str:
@@ -217,7 +217,7 @@ class Result:
             data = to_plain(self.solution.model, self.certificate, self.name)
             texts["certificate"] = json.dumps(data, indent=1) + "\n"
         if "shield" in wanted and self.engine == "explicit" and \
-                getattr(self.solution, "product", None) is not None:
+                self.solution.product is not None:
             from almostsure.explicit.explain import shield
             text = json.dumps(shield(self.loaded.pomdp, self.solution.product,
                                      self.solution.region), indent=1)
@@ -387,7 +387,7 @@ def _solve(choice: Choice, request: Request, progress: Progress) -> tuple[Any, s
                               progress=progress, max_states=request.max_states), "explicit"
 
 
-def _check_witness(loaded: Loaded | SymbolicLoaded, solution: Any, request: Request,
+def _check_witness(loaded: Loaded | SymbolicLoaded, solution: Solution, request: Request,
                    progress: Progress) -> tuple[bool | None, str, float]:
     """Run the independent checker on a YES witness (unless ``request.check`` is off); a
     model on BDDs is built state by state for the controller check."""
@@ -395,7 +395,7 @@ def _check_witness(loaded: Loaded | SymbolicLoaded, solution: Any, request: Requ
         return None, "not checked (--no-check)", 0.0
     progress("check", solution.stats)
     t0 = time.perf_counter()
-    certificate = getattr(solution, "certificate", None)
+    certificate = solution.certificate
     messages = []
     if certificate is not None:
         from almostsure.symbolic.certificate import check_certificate

@@ -1,4 +1,5 @@
-"""The explicit pipeline (ALGORITHM.md 2): normalise, reduce, product, fixpoints, controller.
+"""The explicit pipeline (ALGORITHM.md 2): normalise, reduce, product, fixpoints, controller,
+the steps of ``frontend/pipeline.py`` on bitmasks.
 
 ``solve(G)`` decides whether G has a finite-memory controller that wins its parity objective
 almost surely, and returns a witness controller when it has one.
@@ -6,10 +7,8 @@ almost surely, and returns a witness controller when it has one.
 
 from __future__ import annotations
 
-import time
-from contextlib import contextmanager
-from dataclasses import dataclass, field
-from typing import Callable, Iterator
+from collections.abc import Callable
+from dataclasses import dataclass
 
 from almostsure.frontend.ir import Controller, ExplicitPomdp
 
@@ -19,56 +18,21 @@ from .controller import guess_controller, support_controller, uniform_controller
 from .fixpoints import Region, almost_sure_reach, safe_region
 from .masks import MaskPomdp, mask_of
 from almostsure.frontend.methods import choose_method
+from almostsure.frontend.pipeline import Progress, Run, Solution, fast_reason, general_reason
 from .product import BeliefObservationPomdp, guess_product, support_product
 
 
-@dataclass(frozen=True)
-class Solution:
-    """Verdict, witness and measurements of one run.
-
-    ``stats`` holds the sizes: ``states`` |S|, ``reduced_states`` |Q| as the seed counts it,
-    ``supports`` reachable belief supports, ``max_support`` the largest, ``product_states``
-    the states (q, Y, R) of G-hat (or (s, Y) of the support product on a fast path), and
-    ``product_observations``; ``times`` the seconds per phase.  ``product`` and ``region``
-    are the belief-observation POMDP and its winning region Z* (None for trivial answers),
-    from which shields and explanations are read (``explicit/explain.py``).
-    """
-
-    verdict: bool
-    controller: Controller | None
-    method: str
-    reason: str
-    stats: dict[str, int] = field(default_factory=dict)
-    times: dict[str, float] = field(default_factory=dict)
-    product: BeliefObservationPomdp | None = None
-    region: Region | None = None
-
-
-Progress = Callable[[str, dict[str, int]], None]
-
-
 @dataclass
-class _Run:
-    """Sizes and phase times of one run; ``progress(phase, stats)`` hears of each phase;
-    ``max_states`` bounds the supports and the product (None: no bound)."""
+class _Run(Run):
+    """A run of the explicit engine; ``max_states`` bounds the supports and the product
+    (None: no bound)."""
 
-    progress: Progress | None
     max_states: int | None = None
-    stats: dict[str, int] = field(default_factory=dict)
-    times: dict[str, float] = field(default_factory=dict)
 
     def round(self, number: int, inside: int) -> None:
         """An outer fixpoint round starts with ``inside`` candidate observations."""
         if self.progress is not None:
             self.progress("fixpoints", dict(self.stats, outer_round=number, candidates=inside))
-
-    @contextmanager
-    def phase(self, name: str) -> Iterator[None]:
-        if self.progress is not None:
-            self.progress(name, self.stats)
-        start = time.perf_counter()
-        yield
-        self.times[name] = self.times.get(name, 0.0) + time.perf_counter() - start
 
 
 def _supports_stats(supports: list[int]) -> dict[str, int]:
@@ -96,7 +60,7 @@ def solve(g: ExplicitPomdp, method: str = "auto", extract: bool = True,
     ``max_states`` belief supports or product states stop the run
     (:class:`frontend.limits.StateLimitReached`).
     """
-    run = _Run(progress, max_states)
+    run = _Run(progress, max_states=max_states)
     priorities = normalise(g.priority)
     run.stats.update(states=g.num_states, reduced_states=reduced_size(g.priority))
     kind = classify(priorities)
@@ -108,7 +72,8 @@ def solve(g: ExplicitPomdp, method: str = "auto", extract: bool = True,
                 run.max_states)))
         run.stats.update(product_states=0, product_observations=0)
         controller = uniform_controller(g) if winning and extract else None
-        return Solution(winning, controller, "trivial", kind.value, run.stats, run.times)
+        return Solution(verdict=winning, controller=controller, method="trivial",
+                        reason=kind.value, stats=run.stats, times=run.times)
     if chosen in ("reach", "buchi"):
         return _solve_fast(g, priorities, chosen, extract, run)
     return _solve_general(g, priorities, kind, extract, run)
@@ -143,9 +108,9 @@ def _solve_general(g: ExplicitPomdp, priorities: tuple[int, ...], kind: Priority
         region = almost_sure_reach(gh, within=safe, on_round=run.round)
     run.stats.update(safe.stats)
     winning, controller = _verdict(g, gh, region, guess_controller, extract, run)
-    reason = ("the initial belief is in the winning region" if winning else
-              "the initial belief is not in the winning region of the belief-observation product")
-    return Solution(winning, controller, "general", reason, run.stats, run.times, gh, region)
+    return Solution(verdict=winning, controller=controller, method="general",
+                    reason=general_reason(winning), stats=run.stats, times=run.times,
+                    product=gh, region=region)
 
 
 def _solve_fast(g: ExplicitPomdp, priorities: tuple[int, ...], method: str, extract: bool,
@@ -159,7 +124,6 @@ def _solve_fast(g: ExplicitPomdp, priorities: tuple[int, ...], method: str, extr
     with run.phase("fixpoints"):
         region = almost_sure_reach(gh, buchi=(method == "buchi"), on_round=run.round)
     winning, controller = _verdict(g, gh, region, support_controller, extract, run)
-    goal = "reached" if method == "reach" else "visited infinitely often"
-    reason = (f"priority-0 states are {goal} almost surely from the initial belief" if winning
-              else f"no controller makes sure the priority-0 states are {goal}")
-    return Solution(winning, controller, method, reason, run.stats, run.times, gh, region)
+    return Solution(verdict=winning, controller=controller, method=method,
+                    reason=fast_reason(method, winning), stats=run.stats, times=run.times,
+                    product=gh, region=region)

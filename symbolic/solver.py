@@ -1,4 +1,4 @@
-"""The BDD pipeline: ``solve_symbolic(G, layout) -> SymbolicSolution``.
+"""The BDD pipeline: ``solve_symbolic(G, layout) -> Solution``.
 
 The same stages as ``explicit/solver.py`` (ALGORITHM.md 2): compile G, normalise, reduce to
 coBuchi, build the belief supports in the chosen layout and G-hat over them, solve W_safe
@@ -10,14 +10,14 @@ the explicit engine.
 from __future__ import annotations
 
 import time
-from collections.abc import Callable, Iterator
-from contextlib import contextmanager
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from typing import Any
 
 from almostsure.frontend.priorities import PriorityClass, classify, reduced_count
 from almostsure.frontend.methods import NotApplicable, choose_method
 from almostsure.frontend.ir import Controller, ExplicitPomdp
+from almostsure.frontend.pipeline import Progress, Run, Solution, fast_reason, general_reason
 
 from . import backend, belief, ops
 from .backend import Bdd
@@ -34,55 +34,27 @@ from .budget import OverBudget
 from .certificate import Certificate
 from .support_controller import count_supports, listed_controller
 
-@dataclass(frozen=True)
-class SymbolicSolution:
-    """Verdict, witness and measurements, with the keys of ``explicit.solver.Solution``.
-
-    ``stats`` adds ``bdd_backend``, ``bdd_peak_nodes`` (CUDD's peak of live nodes),
-    ``layout`` and ``iterations`` (rounds of every fixpoint, by name).  The antichain
-    layout gives a YES with its ``certificate`` for ``model`` (the normalised POMDP it was
-    computed on; ``symbolic.certificate.check_certificate`` checks it), and the listed
-    ``controller`` only where it has at most ``LISTED_LIMIT`` nodes.
-    """
-
-    verdict: bool
-    controller: Controller | None
-    method: str
-    reason: str
-    stats: dict[str, Any] = field(default_factory=dict)
-    times: dict[str, float] = field(default_factory=dict)
-    certificate: Certificate | None = None
-    model: SymbolicPomdp | None = None
-
-
-Progress = Callable[[str, dict[str, Any]], None]
-
-
 @dataclass
-class _Run:
-    bdd: Any
-    progress: Progress | None = None
-    stats: dict[str, Any] = field(default_factory=dict)
-    times: dict[str, float] = field(default_factory=dict)
+class _Run(Run):
+    """A run of the BDD engine: progress reports carry the live nodes of ``bdd``; every
+    fixpoint's rounds are kept by name in ``iterations``."""
+
+    bdd: Any = None
     iterations: dict[str, int] = field(default_factory=dict)
 
-    @contextmanager
-    def phase(self, name: str) -> Iterator[None]:
-        if self.progress is not None:
-            self.progress(name, dict(self.stats, bdd_nodes=len(self.bdd)))
-        start = time.perf_counter()
-        yield
-        self.times[name] = self.times.get(name, 0.0) + time.perf_counter() - start
+    def reported(self) -> dict[str, Any]:
+        return dict(self.stats, bdd_nodes=len(self.bdd))
 
     def solution(self, m: SymbolicPomdp, verdict: bool, controller: Controller | None,
                  method: str, reason: str, certificate: Certificate | None = None
-                 ) -> SymbolicSolution:
+                 ) -> Solution:
         info = backend.stats(m.enc.bdd)
         self.stats.update(bdd_backend=info["backend"], bdd_vars=info["vars"],
                           bdd_peak_nodes=info["peak_live_nodes"],
                           bdd_final_nodes=info["live_nodes"], iterations=self.iterations)
-        return SymbolicSolution(verdict, controller, method, reason, self.stats, self.times,
-                                certificate, m if certificate is not None else None)
+        return Solution(verdict=verdict, controller=controller, method=method, reason=reason,
+                        stats=self.stats, times=self.times, certificate=certificate,
+                        model=m if certificate is not None else None)
 
 
 def fast_path(m: SymbolicPomdp) -> str | None:
@@ -136,7 +108,7 @@ def antichain_pays(states: int, classes: int, count_supports: Callable[[], int |
 def solve_symbolic(g: ExplicitPomdp, layout: str = "hybrid", method: str = "auto",
                    extract_controller: bool = True, bdd: str | None = None,
                    reordering: bool = False, progress: Progress | None = None
-                   ) -> SymbolicSolution:
+                   ) -> Solution:
     """Almost-sure parity under finite memory, on BDDs (``bdd`` "cudd" or "autoref",
     ``reordering`` switches CUDD's dynamic reordering on): G compiled, then
     :func:`solve_pomdp`."""
@@ -149,7 +121,7 @@ def solve_symbolic(g: ExplicitPomdp, layout: str = "hybrid", method: str = "auto
 def solve_pomdp(m: SymbolicPomdp, layout: str = "hybrid", method: str = "auto",
                 extract_controller: bool = True, times: dict[str, float] | None = None,
                 progress: Progress | None = None, budget_s: float | None = None
-                ) -> SymbolicSolution:
+                ) -> Solution:
     """Almost-sure parity under finite memory for a POMDP on BDDs.
 
     ``layout`` is "auto" (:func:`choose_layout`, with the antichain layout's time budget),
@@ -170,7 +142,7 @@ def solve_pomdp(m: SymbolicPomdp, layout: str = "hybrid", method: str = "auto",
         if layout == "antichain":
             budget, fallback = antichain_budget(m), True
     m = replace(m, enc=m.enc.fork())       # this run's layout groups stay its own
-    run = _Run(m.enc.bdd, progress, times=dict(times or {}))
+    run = _Run(progress, times=dict(times or {}), bdd=m.enc.bdd)
     n = int(m.enc.bdd.count(m.states, nvars=len(m.enc.vars(m.state))))
     run.stats.update(states=n, reduced_states=reduced_count(frozenset(m.priority), n),
                      layout=layout)
@@ -237,7 +209,7 @@ def _verdict(g: SymbolicPomdp, gh: BeliefPomdp, win: Winning, extract_controller
 
 
 def _solve_general(m: SymbolicPomdp, layout: str, kind: PriorityClass,
-                   extract_controller: bool, run: _Run) -> SymbolicSolution:
+                   extract_controller: bool, run: _Run) -> Solution:
     with run.phase("reduce"):
         h = cobuchi_as_is(m) if kind is PriorityClass.COBUCHI else parity_to_cobuchi(m)
     with run.phase("supports"):
@@ -251,8 +223,7 @@ def _solve_general(m: SymbolicPomdp, layout: str, kind: PriorityClass,
     run.iterations.update({f"safe_{k}": v for k, v in safe.stats.items()})
     run.iterations.update({f"reach_{k}": v for k, v in win.stats.items()})
     winning, controller = _verdict(m, gh, win, extract_controller, run)
-    reason = ("the initial belief is in the winning region" if winning else
-              "the initial belief is not in the winning region of the belief-observation product")
+    reason = general_reason(winning)
     return run.solution(m, winning, controller, "general", reason)
 
 
@@ -269,7 +240,7 @@ def can_reach(m: SymbolicPomdp, target: Bdd) -> Bdd:
 
 
 def _solve_fast(m: SymbolicPomdp, layout: str, method: str,
-                extract_controller: bool, run: _Run) -> SymbolicSolution:
+                extract_controller: bool, run: _Run) -> Solution:
     with run.phase("supports"):
         alive = can_reach(m, m.priority[0])
         supports = build_layout(layout, m, {"target": m.priority[0], "alive": alive},
@@ -283,17 +254,11 @@ def _solve_fast(m: SymbolicPomdp, layout: str, method: str,
                else almost_sure_buchi(gh, gh.target, within))
     run.iterations.update({f"{method}_{k}": v for k, v in win.stats.items()})
     winning, controller = _verdict(m, gh, win, extract_controller, run)
-    return run.solution(m, winning, controller, method, _fast_reason(method, winning))
-
-
-def _fast_reason(method: str, winning: bool) -> str:
-    goal = "reached" if method == "reach" else "visited infinitely often"
-    return (f"priority-0 states are {goal} almost surely from the initial belief" if winning
-            else f"no controller makes sure the priority-0 states are {goal}")
+    return run.solution(m, winning, controller, method, fast_reason(method, winning))
 
 
 def _solve_antichain(m: SymbolicPomdp, method: str, extract_controller: bool,
-                     run: _Run, budget: float | None = None) -> SymbolicSolution:
+                     run: _Run, budget: float | None = None) -> Solution:
     """The fast path on downward-closed families of supports (symbolic/antichain.py): no
     support is listed; a YES carries its certificate."""
     def progress(stats: dict[str, int]) -> None:
@@ -314,5 +279,5 @@ def _solve_antichain(m: SymbolicPomdp, method: str, extract_controller: bool,
         with run.phase("controller"):
             controller = listed_controller(m, cert, LISTED_LIMIT)
         run.stats["controller_nodes"] = None if controller is None else controller.num_nodes
-    return run.solution(m, winning, controller, method, _fast_reason(method, winning),
+    return run.solution(m, winning, controller, method, fast_reason(method, winning),
                         cert if winning else None)
