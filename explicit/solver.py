@@ -18,7 +18,8 @@ from .controller import guess_controller, support_controller, uniform_controller
 from .fixpoints import Region, almost_sure_reach, safe_region
 from .masks import MaskPomdp, mask_of
 from almostsure.frontend.methods import choose_method
-from almostsure.frontend.pipeline import Progress, Run, Solution, fast_reason, general_reason
+from almostsure.frontend.pipeline import (Progress, Run, Solution, fast_reason, general_reason,
+                                          witness)
 from .product import BeliefObservationPomdp, guess_product, support_product
 
 
@@ -85,12 +86,7 @@ def _verdict(g: ExplicitPomdp, gh: BeliefObservationPomdp, region: Region,
     """Winning iff the initial observation is in Z*; then extract the controller if asked."""
     run.stats.update(region.stats)
     winning = region.inside[gh.initial]
-    controller = None
-    if winning and extract:
-        with run.phase("controller"):
-            controller = extractor(g, gh, region)
-        run.stats["controller_nodes"] = controller.num_nodes
-    return winning, controller
+    return winning, witness(run, winning, extract, lambda: extractor(g, gh, region))
 
 
 def _solve_general(g: ExplicitPomdp, priorities: tuple[int, ...], kind: PriorityClass,

@@ -74,6 +74,18 @@ class Run:
         self.times[name] = self.times.get(name, 0.0) + time.perf_counter() - start
 
 
+def witness(run: Run, winning: bool, extract: bool,
+            build: Callable[[], Controller]) -> Controller | None:
+    """The controller of a YES, built by ``build`` in its own phase when ``extract`` asks
+    for it, its size counted as ``controller_nodes``; None on NO."""
+    if not (winning and extract):
+        return None
+    with run.phase("controller"):
+        controller = build()
+    run.stats["controller_nodes"] = controller.num_nodes
+    return controller
+
+
 def general_reason(winning: bool) -> str:
     """Why the general pipeline answered as it did."""
     return ("the initial belief is in the winning region" if winning else

@@ -17,7 +17,8 @@ from typing import Any
 from almostsure.frontend.priorities import PriorityClass, classify, reduced_count
 from almostsure.frontend.methods import NotApplicable, choose_method
 from almostsure.frontend.ir import Controller, ExplicitPomdp
-from almostsure.frontend.pipeline import Progress, Run, Solution, fast_reason, general_reason
+from almostsure.frontend.pipeline import (Progress, Run, Solution, fast_reason, general_reason,
+                                          witness)
 
 from . import backend, belief, ops
 from .backend import Bdd
@@ -200,12 +201,7 @@ def _verdict(g: SymbolicPomdp, gh: BeliefPomdp, win: Winning, extract_controller
              run: _Run) -> tuple[bool, Controller | None]:
     """Winning iff the initial observation is in Z*; then extract the controller if asked."""
     winning = gh.initial & ~win.region == gh.layout.enc.bdd.false
-    controller = None
-    if winning and extract_controller:
-        with run.phase("controller"):
-            controller = extract(g, gh, win)
-        run.stats["controller_nodes"] = controller.num_nodes
-    return winning, controller
+    return winning, witness(run, winning, extract_controller, lambda: extract(g, gh, win))
 
 
 def _solve_general(m: SymbolicPomdp, layout: str, kind: PriorityClass,
