@@ -1,44 +1,40 @@
 """From a PRISM model file and the command-line options to a POMDP on BDDs, without listing
-states: the symbolic twin of ``frontend/loading.py`` for ``--engine symbolic``.
+states: the symbolic twin of ``loading.py`` for ``--engine symbolic``.
 
-The program is encoded by ``symbolic.prism_encode.encode_prism``; the objective (``--parity``,
-``--prop``/``--props``, ``--ltl``, ``--hoa``) is applied on BDDs with the same readings as
-the explicit loader: reachability, reach-avoid and safety as priorities
-(``symbolic.objective``), every other path formula through a parity automaton and the
-product of ``symbolic.automaton``.
+The program is encoded by ``symbolic.prism_encode.encode_prism``; the objective is chosen
+and applied by ``almostsure.objective`` (the one dispatch of both loaders) through the
+target below: reachability, reach-avoid and safety as priorities (``symbolic.objective``),
+every other path formula through a parity automaton and the product of
+``symbolic.automaton``.
 """
 
 from __future__ import annotations
 
-import argparse
-from collections.abc import Callable
-from dataclasses import dataclass, field, replace
-from typing import Any
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
 
-from almostsure.frontend.state_expressions import PRIORITY_EXPECTED
-
-from almostsure.frontend.objectives import classify
 from almostsure.frontend.constants import parse_constants
-from almostsure.frontend.prism_ast import Binary, Expr, Literal
-from almostsure.symbolic.automaton import automaton_product, produced_letters
-from almostsure.symbolic.backend import pick
-from almostsure.symbolic.compile import SymbolicPomdp
-from almostsure.symbolic.model import SymbolicModel
-from almostsure.symbolic.objective import StateSet, apply_objective, with_priorities
-from almostsure.symbolic.prism_encode import encode_prism
-
-from almostsure.frontend.automata.cleanup import minimize
-from almostsure.frontend.automata.hoa import read_hoa
-from almostsure.frontend.automata.zielonka import to_parity
 from almostsure.frontend.errors import InputError, print_warnings
 from almostsure.frontend.ir import Automaton
-from .loading import (automaton_labels, only_one_objective, option_expression, printed_warnings,
-                      selected_question)
-from almostsure.frontend.ltl.translate import atom_expressions, atoms, translate
+from almostsure.frontend.objectives import Objective
+from almostsure.frontend.prism_ast import Binary, Expr, Literal
 from almostsure.frontend.prism_parser import read_program
 from almostsure.frontend.prism_semantics import model_formulas
-from almostsure.frontend.props import Formula, parse_ltl, show
-from almostsure.frontend.spot_backend import spot_translate
+from almostsure.frontend.state_expressions import PRIORITY_EXPECTED
+from almostsure.symbolic.automaton import automaton_product, produced_letters
+from almostsure.symbolic.backend import Bdd, pick
+from almostsure.symbolic.compile import SymbolicPomdp
+from almostsure.symbolic.model import SymbolicModel
+from almostsure.symbolic.objective import StateSet, apply_objective as apply_priorities, \
+    with_priorities
+from almostsure.symbolic.prism_encode import encode_prism
+
+from .loading import printed_warnings
+from .objective import apply_objective, chosen_objective
+
+if TYPE_CHECKING:
+    from .api import Request
 
 MAX_PRIORITY = 64
 """Largest priority a --parity expression may take on the symbolic path (values are found
@@ -55,49 +51,80 @@ class SymbolicLoaded:
     describe: tuple[tuple[str, str], ...] = ()
 
 
-def load_symbolic(args: argparse.Namespace) -> SymbolicLoaded:
-    """Encode the PRISM model named on the command line and apply its objective."""
+def load_symbolic(request: Request) -> SymbolicLoaded:
+    """Encode the PRISM model of ``request`` and apply its objective."""
     for option in ("target", "avoid"):
-        if getattr(args, option) is not None:
-            raise InputError(f"--{option} applies only to Cassandra models", args.file)
-    given = [name for name in ("parity", "ltl", "hoa") if getattr(args, name) is not None]
-    if given:
-        only_one_objective(args, given[0])
-    prop, reading = (None, {}) if given else selected_question(args)
-    source = {"parity": "--parity", "ltl": "--ltl", "hoa": args.hoa}.get(
-        given[0] if given else "", prop.file if prop else "")
+        if getattr(request, option) is not None:
+            raise InputError(f"--{option} applies only to Cassandra models", request.file)
+    chosen = chosen_objective(request)
     constants: dict[str, str] = {}
-    for text in args.const:
+    for text in request.const:
         constants.update(parse_constants(text))
-    program = read_program(args.file)
-    expand = model_formulas(program)
-    model = encode_prism(program, constants, file=source,
-                         fix_deadlocks=not args.no_fix_deadlocks,
-                         disabled_to_sink=args.disabled_to_sink,
-                         reordering=getattr(args, "reorder", False),
-                         max_nodes=getattr(args, "max_nodes", None))
-    print_warnings(model.warnings, printed_warnings(args))
+    program = read_program(request.file)
+    model = encode_prism(program, constants, file=chosen.source,
+                         fix_deadlocks=not request.no_fix_deadlocks,
+                         disabled_to_sink=request.disabled_to_sink,
+                         reordering=getattr(request, "reorder", False),
+                         max_nodes=getattr(request, "max_nodes", None))
+    print_warnings(model.warnings, printed_warnings(request))
     info = {"states": model.count(model.states), "choices": _choices(model),
             "observations": len(model.observations)}
-    if args.parity is not None:
-        priority = _priorities(model, expand(option_expression(args.parity, "--parity")))
-        return SymbolicLoaded(with_priorities(model, priority), model.name,
-                              dict(info, objective="parity"),
-                              (("objective", f"parity {args.parity}"),))
-    if args.ltl is not None:
-        return _ltl(model, parse_ltl(args.ltl, "--ltl"), args.ltl_backend, info, expand)
-    if args.hoa is not None:
-        return _hoa(model, args.hoa, info)
-    objective = classify(prop, lambda expr: StateSet(model.evaluate(expand(expr))))
-    if objective is None:
-        loaded = _ltl(model, prop.path, args.ltl_backend, info, expand)
-        return replace(loaded, describe=(("property", prop.text),) + loaded.describe)
-    false = model.enc.bdd.false
-    pomdp = apply_objective(model, objective.kind, StateSet.bdd_of(objective.target, false),
-                            StateSet.bdd_of(objective.avoid, false))
-    return SymbolicLoaded(pomdp, model.name, dict(info, objective=objective.kind, **reading),
-                          (("objective", f"{prop.text} [{objective.kind}]"),
-                           *reading.items()))
+    return apply_objective(chosen, _SymbolicTarget(model, info), request.ltl_backend,
+                           model_formulas(program))
+
+
+def _raw(states: StateSet | Bdd) -> Bdd:
+    return states.u if isinstance(states, StateSet) else states
+
+
+@dataclass(frozen=True)
+class _SymbolicTarget:
+    """The model on BDDs, as the objective dispatch of ``almostsure.objective`` sees it (its
+    :class:`~almostsure.objective.Target`)."""
+
+    model: SymbolicModel
+    info: dict[str, Any]
+
+    @property
+    def labels(self) -> Mapping[str, Bdd]:
+        return self.model.labels
+
+    def satisfying(self, expr: Expr, file: str) -> StateSet:
+        return StateSet(self.model.evaluate(expr))     # errors cite the encoder's file
+
+    def parity(self, expr: Expr, text: str) -> SymbolicLoaded:
+        model = self.model
+        return SymbolicLoaded(with_priorities(model, _priorities(model, expr)), model.name,
+                              dict(self.info, objective="parity"), (("objective", text),))
+
+    def reach(self, objective: Objective, text: str,
+              reading: dict[str, str]) -> SymbolicLoaded:
+        model, false = self.model, self.model.enc.bdd.false
+        pomdp = apply_priorities(model, objective.kind,
+                                 StateSet.bdd_of(objective.target, false),
+                                 StateSet.bdd_of(objective.avoid, false))
+        return SymbolicLoaded(pomdp, model.name,
+                              dict(self.info, objective=objective.kind, **reading),
+                              (("objective", f"{text} [{objective.kind}]"), *reading.items()))
+
+    def letters(self, ap_sets: dict[str, Any], aps: Sequence[str]) -> list[frozenset[str]]:
+        raw = {name: _raw(states) for name, states in ap_sets.items()}
+        return sorted(produced_letters(self.model, tuple(aps), raw), key=sorted)
+
+    def product(self, automaton: Automaton, ap_sets: dict[str, Any],
+                text: str) -> SymbolicLoaded:
+        model = self.model
+        raw = {name: _raw(states) for name, states in ap_sets.items()}
+        product, priority = automaton_product(model, automaton, raw)
+        sizes = {"model_states": model.count(model.states),
+                 "automaton_states": automaton.num_states,
+                 "automaton_priorities": len(automaton.priorities())}
+        return SymbolicLoaded(with_priorities(product, priority), model.name,
+                              dict(self.info, objective="ltl", **sizes), (
+            ("objective", text),
+            ("automaton", f"{automaton.num_states} states, priorities "
+                          f"{sorted(automaton.priorities())}; product with the "
+                          f"{sizes['model_states']}-state model"),))
 
 
 def _choices(model: SymbolicModel) -> int:
@@ -141,35 +168,3 @@ def _value_in(model: SymbolicModel, expr: Expr, state: Any) -> int:
         else:
             low = middle + 1
     return low
-
-
-def _ltl(model: SymbolicModel, formula: Formula, backend: str, info: dict[str, Any],
-         expand: Callable[[Expr], Expr]) -> SymbolicLoaded:
-    """Translate ``formula`` over the letters the model produces, then take the product;
-    ``expand`` replaces the model's formula names in its atoms."""
-    ap = {name: model.evaluate(expand(expr)) for name, expr in atom_expressions(formula).items()}
-    aps = atoms(formula)
-    letters = sorted(produced_letters(model, aps, ap), key=sorted)
-    automaton = (spot_translate(formula, letters) if backend == "spot"
-                 else translate(formula, letters))
-    return _product(model, automaton, ap, f"LTL {show(formula)}", info)
-
-
-def _hoa(model: SymbolicModel, file: str, info: dict[str, Any]) -> SymbolicLoaded:
-    el = read_hoa(file)
-    ap = automaton_labels(el.aps, model.labels, file)
-    letters = sorted(produced_letters(model, el.aps, ap), key=sorted)
-    return _product(model, minimize(to_parity(el, letters)), ap, f"automaton {file}", info)
-
-
-def _product(model: SymbolicModel, automaton: Automaton, ap: dict[str, Any], text: str,
-             info: dict[str, Any]) -> SymbolicLoaded:
-    product, priority = automaton_product(model, automaton, ap)
-    sizes = {"model_states": model.count(model.states), "automaton_states": automaton.num_states,
-             "automaton_priorities": len(automaton.priorities())}
-    return SymbolicLoaded(with_priorities(product, priority), model.name,
-                          dict(info, objective="ltl", **sizes), (
-        ("objective", text),
-        ("automaton", f"{automaton.num_states} states, priorities "
-                      f"{sorted(automaton.priorities())}; product with the "
-                      f"{sizes['model_states']}-state model"),))

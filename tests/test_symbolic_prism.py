@@ -260,7 +260,7 @@ _EXPLICIT: dict[str, dict] = {}
 
 def _explicit(case: Case, argv: list[str]) -> dict:
     if case.id not in _EXPLICIT:
-        status, result, err = run_check(argv)
+        status, result, err = run_check([*argv, "--engine", "explicit"])
         assert status == (0 if result and result["verdict"] else 1), err
         assert result["controller_checked"] is (True if result["verdict"] else None)
         _EXPLICIT[case.id] = result
