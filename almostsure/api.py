@@ -14,6 +14,7 @@ antichain certificate by ``symbolic/certificate.py``) before it is returned.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import random
 import time
@@ -26,6 +27,7 @@ from almostsure.frontend.controller_dot import controller_to_dot
 from almostsure.frontend.controller_json import controller_text, read_controller, read_json_object
 from almostsure.frontend.errors import InputError
 from almostsure.frontend.formats import format_of
+from almostsure.frontend.textfile import given_texts
 from almostsure.frontend.ir import Controller
 from almostsure.frontend.limits import LimitReached, Limits, peak_resident_mb
 from almostsure.frontend.outputs import OUTPUT_OPTIONS, OutputSet
@@ -60,13 +62,15 @@ class Request:
     """What to solve and how: the model file and its objective (the command line's model
     options, same names), the engine and its options.
 
-    ``file`` is a path (``-``: standard input); :func:`from_text` makes a request from a
-    model given as a string.  Exactly one objective: ``prop`` (one property text), ``props``
+    ``file`` is a path (``-``: standard input); with ``text``, the model is that string and
+    ``file`` only names it (its suffix gives the format, messages cite it).  Exactly one
+    objective: ``prop`` (one property text), ``props``
     (+ ``property``), ``ltl``, ``hoa``, ``parity``, or ``target``/``avoid`` (Cassandra);
     PPS files carry their priorities.
     """
 
     file: str
+    text: str | None = None
     const: tuple[str, ...] = ()
     prop: tuple[str, ...] | None = None
     props: str | None = None
@@ -270,6 +274,18 @@ def _quiet(phase: str, stats: dict[str, Any]) -> None:
 def solve(request: Request, progress: Progress = _quiet) -> Result:
     """Load, solve and check ``request`` (see the module docstring); a YES whose witness
     the checker rejects raises :class:`WitnessRejected`."""
+    with _model_text(request):
+        return _solved(request, progress)
+
+
+def _model_text(request: Request) -> contextlib.AbstractContextManager[None]:
+    """Where the request gives its model as a string, reads of ``request.file`` get it."""
+    if request.text is None:
+        return contextlib.nullcontext()
+    return given_texts({request.file: request.text})
+
+
+def _solved(request: Request, progress: Progress) -> Result:
     start = time.perf_counter()
     progress("parse", {})
     choice = choose_engine(request)
@@ -461,6 +477,11 @@ def read_certificate(request: Request, path: str, data: Mapping[str, Any]) -> tu
 
 def verify(request: Request, witness: str) -> Verification:
     """Check a controller file or a certificate file ``witness`` against the model."""
+    with _model_text(request):
+        return _verified(request, witness)
+
+
+def _verified(request: Request, witness: str) -> Verification:
     data = certificate_data(witness)
     if data is not None:
         from almostsure.symbolic.certificate import check_certificate
@@ -500,6 +521,11 @@ class Simulation:
 
 def simulation(request: Request, witness: str) -> Simulation:
     """The model of ``request`` under the controller or certificate file ``witness``."""
+    with _model_text(request):
+        return _simulation(request, witness)
+
+
+def _simulation(request: Request, witness: str) -> Simulation:
     data = certificate_data(witness)
     loaded = _load_model(request)
     if data is not None:

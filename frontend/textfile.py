@@ -10,7 +10,8 @@ from __future__ import annotations
 import codecs
 import os
 import sys
-from collections.abc import Sequence
+from collections.abc import Iterator, Mapping, Sequence
+from contextlib import contextmanager
 
 from .errors import InputError, line_column
 
@@ -32,6 +33,8 @@ def read_text(path: str | os.PathLike) -> str:
     A file that cannot be read, is too large, or holds an undecodable byte (located at its
     line and column, in characters) is an :class:`InputError`.
     """
+    if str(path) in _GIVEN:
+        return _GIVEN[str(path)]
     if str(path) == STDIN:
         if not _STDIN_TEXT:
             _STDIN_TEXT.append(_read(path))
@@ -122,3 +125,22 @@ def quote(text: str, limit: int = 40) -> str:
     if len(text) > limit:
         text = text[:limit - 3] + "..."
     return f"'{text}'"
+
+
+_GIVEN: dict[str, str] = {}
+"""Texts given by name instead of files (:func:`given_texts`)."""
+
+
+@contextmanager
+def given_texts(texts: Mapping[str, str]) -> Iterator[None]:
+    """Within the block, :func:`read_text` of a name in ``texts`` gives its text (line
+    endings made LF) instead of reading a file: the library API's models given as strings,
+    read by the same readers with the same messages (which cite the name)."""
+    saved = dict(_GIVEN)
+    _GIVEN.update({name: text.replace("\r\n", "\n").replace("\r", "\n")
+                   for name, text in texts.items()})
+    try:
+        yield
+    finally:
+        _GIVEN.clear()
+        _GIVEN.update(saved)

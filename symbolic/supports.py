@@ -124,13 +124,10 @@ def layout(name: str, base: SymbolicPomdp, marks: Mapping[str, Bdd],
            guesses: bool) -> SupportLayout:
     """The supports of ``base`` in layout ``name`` (one of LAYOUTS); with ``guesses``
     the groups of the guess product (phase, r, rho) are declared with them."""
-    if name == "full":
-        return full_layout(base, marks, guesses)
-    if name == "hybrid":
-        return hybrid_layout(base, marks, guesses)
-    if name == "sets":
-        return sets_layout(base, marks, guesses)
-    raise ValueError(f"unknown layout {name!r}; expected one of {', '.join(LAYOUTS)}")
+    builders = {"full": full_layout, "hybrid": hybrid_layout, "sets": sets_layout}
+    if name not in builders:
+        raise ValueError(f"unknown layout {name!r}; expected one of {', '.join(LAYOUTS)}")
+    return builders[name](base, marks, guesses)
 
 
 def _declare(enc: Encoding, support: list[tuple[str, int, bool]], position: tuple[str, int],

@@ -119,3 +119,16 @@ def test_one_symbolic_model_solved_in_every_layout() -> None:
         answers = [solve_pomdp(m, layout) for _ in range(2)]
         assert [(a.verdict, a.stats.get("supports")) for a in answers] == \
             [(True, None if layout == "antichain" else 109)] * 2
+
+
+def test_model_given_as_a_string() -> None:
+    """``text`` is the model; ``file`` names it (format by suffix, messages cite it)."""
+    for engine in ("explicit", "symbolic"):
+        result = almostsure.check("my_grid.prism", text=GRID.read_text(), engine=engine,
+                                  props=str(GRID_PROPS), property="1")
+        assert (result.verdict, result.stats["states"], result.name) == (True, 24, "my_grid")
+    with pytest.raises(InputError) as caught:
+        almostsure.check("typo.prism", text="pomdp\nmodule m\n  x : [0..2] init 0\nendmodule\n",
+                         prop='Pmax=? [F x=2]')
+    assert str(caught.value) == "typo.prism:4:1: expected ';' or an operator, found 'endmodule'"
+    assert not Path("typo.prism").exists() and not Path("my_grid.prism").exists()

@@ -15,15 +15,14 @@ from pathlib import Path
 
 import pytest
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "experiments"))
+import fuzz
+import runner
+import scaling
+import table1
+from test_case_studies import DIRECT, MODELS, OBJECTIVES, SHUTTLE_PARITY, SHUTTLES
+from test_models_scaling import ROCK_PARITY, ROCKSAMPLE
 
-import fuzz  # noqa: E402
-import runner  # noqa: E402
-import scaling  # noqa: E402
-import table1  # noqa: E402
-from test_case_studies import DIRECT, MODELS, OBJECTIVES, SHUTTLE_PARITY, SHUTTLES  # noqa: E402
-from test_models_scaling import ROCK_PARITY, ROCKSAMPLE  # noqa: E402
+ROOT = Path(__file__).resolve().parents[1]
 
 PPS = ROOT / "models" / "pps"
 WINS, LOSES = PPS / "learn_then_exploit.txt", PPS / "world_redrawn.txt"

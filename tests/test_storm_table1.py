@@ -38,14 +38,12 @@ import pytest
 
 from almostsure.frontend.errors import InputError
 from almostsure.frontend.props import parse_ltl
+from cosafety_product import REACH_ACCEPT, product_text, write_product
 from test_symbolic_prism import run_check
 from test_storm_verdicts import (REFUSED, TEST_STORM_SECONDS, TIMEOUT, Row, StormRun,
                                  our_result, storm_answers)
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "experiments"))
-
-from cosafety_product import REACH_ACCEPT, product_text, write_product  # noqa: E402
 
 PRISM = ROOT / "models" / "prism"
 
