@@ -353,14 +353,16 @@ def choose_engine(request: Request) -> Choice:
     if request.engine == "auto" and prism:
         from almostsure.symbolic import solver as symbolic_solver
         from almostsure.symbolic.budget import OverBudget, within
+        from almostsure.symbolic.backend import without_frames
+        from almostsure.symbolic.expressions import BeyondSymbolic
         try:
             with within(PROBE_BUDGET_S):
                 loaded = _load_symbolic(request)
                 layout = symbolic_solver.choose_layout(loaded.pomdp, request.method)
-        except (OverBudget, InputError):
-            # A deep symbolic fixpoint, or a model the symbolic builder refuses (too many
-            # values of one expression): the explicit engine reads it, and reports any
-            # mistake in the input with the same message.
+        except (OverBudget, BeyondSymbolic) as err:
+            # a deep symbolic fixpoint, or a model beyond the symbolic builder (too many
+            # values of one expression, too deep a nesting): the explicit engine reads it
+            without_frames(err)
             layout = None
         if layout == "antichain":
             return Choice(loaded, "symbolic", "antichain", fallback=True)

@@ -23,7 +23,7 @@ from almostsure.frontend.prism_parser import read_program
 from almostsure.frontend.prism_semantics import model_formulas
 from almostsure.frontend.state_expressions import PRIORITY_EXPECTED
 from almostsure.symbolic.automaton import automaton_product, produced_letters
-from almostsure.symbolic.backend import Bdd, pick
+from almostsure.symbolic.backend import Bdd, pick, without_frames
 from almostsure.symbolic.compile import SymbolicPomdp
 from almostsure.symbolic.model import SymbolicModel
 from almostsure.symbolic.objective import StateSet, apply_objective as apply_priorities, \
@@ -52,7 +52,16 @@ class SymbolicLoaded:
 
 
 def load_symbolic(request: Request) -> SymbolicLoaded:
-    """Encode the PRISM model of ``request`` and apply its objective."""
+    """Encode the PRISM model of ``request`` and apply its objective.  A mistake found after
+    the encoding is raised without the frames that hold its BDDs (kept with the error, they
+    would outlive their manager)."""
+    try:
+        return _load_symbolic(request)
+    except InputError as err:
+        raise without_frames(err) from None
+
+
+def _load_symbolic(request: Request) -> SymbolicLoaded:
     for option in ("target", "avoid"):
         if getattr(request, option) is not None:
             raise InputError(f"--{option} applies only to Cassandra models", request.file)

@@ -12,6 +12,7 @@ of its own, and turns CUDD's failure to allocate under it into ``LimitReached``:
 
 from __future__ import annotations
 
+import traceback
 import warnings
 from contextlib import contextmanager
 from collections.abc import Collection, Iterator, Sequence
@@ -202,3 +203,12 @@ def pick(u: Bdd, care_vars: Collection[str]) -> dict[str, bool] | None:
 def live_nodes(bdd: Manager) -> int:
     """The manager's node count (cudd: live nodes; autoref: its whole table)."""
     return len(bdd)
+
+
+def without_frames(err: BaseException) -> BaseException:
+    """``err`` with the locals of its traceback's frames cleared and the traceback dropped:
+    an error raised in the middle of BDD work would otherwise keep BDDs alive (through
+    frames, which a cycle may keep until the garbage collector frees them in any order,
+    the manager before its nodes)."""
+    traceback.clear_frames(err.__traceback__)
+    return err.with_traceback(None)

@@ -40,6 +40,11 @@ ErrorKey = tuple[str, str, tuple[int, int] | None]
 """An evaluation error: exception class name, message and position (None: no position)."""
 
 
+class BeyondSymbolic(InputError):
+    """A model beyond what the symbolic builder takes (not a mistake in it: too many values
+    of one expression, too deep a nesting); the explicit builder may still read it."""
+
+
 @dataclass(frozen=True)
 class Value:
     """An expression on BDDs: ``parts[v]`` = the states where it takes the value v (disjoint,
@@ -271,9 +276,10 @@ class Evaluator:
     def check_size(self, count: int, at: Pos) -> None:
         """Refuse an expression with more than ``max_values`` values (or value pairs)."""
         if count > self.max_values:
-            raise self.sem.error(f"this expression takes more than {self.max_values} distinct "
+            err = self.sem.error(f"this expression takes more than {self.max_values} distinct "
                                  "values (or combines more value pairs), too many for the "
                                  "symbolic builder", at)
+            raise BeyondSymbolic(err.message, err.file, err.line, err.column)
 
 
 def _product_size(args: Iterable[Value]) -> int:

@@ -48,10 +48,11 @@ from almostsure.frontend.prism_semantics import (DEADLOCK, PROBABILITY_TOLERANCE
                                       observation_text, probabilities_ok, toward_zero)
 
 from . import bits, ops
-from .backend import Bdd, live_nodes, new_bdd, pick
+from .backend import Bdd, live_nodes, new_bdd, pick, without_frames
 from .compile import StateCode
 from .encoding import Encoding
-from .expressions import MAX_VALUES, Evaluator, Value, constant, masked, refile
+from .expressions import (MAX_VALUES, BeyondSymbolic, Evaluator, Value, constant, masked,
+                          refile)
 from .ops import reachable
 from .model import SymbolicModel
 
@@ -108,13 +109,15 @@ def encode_prism(program: Program, constants: Mapping[str, str] = {},  # noqa: B
     sem = Semantics(program, constants, fix_deadlocks, disabled_to_sink)
     try:
         return _Encoder(sem, backend, reordering, max_nodes, max_values).model(file)
-    except RecursionError:
-        raise sem.error("the model's expressions are nested too deeply for the symbolic "
-                        "builder", None) from None
+    except RecursionError as err:
+        without_frames(err)
+        error = sem.error("the model's expressions are nested too deeply for the symbolic "
+                          "builder", None)
+        raise BeyondSymbolic(error.message, error.file, error.line, error.column) from None
     except (InputError, LimitReached) as err:
         # Drop the frames that hold BDDs: a caller keeping the error (and its traceback)
         # would otherwise keep nodes alive until after their manager is gone.
-        raise err.with_traceback(None) from None
+        raise without_frames(err) from None
 
 
 class _Encoder:

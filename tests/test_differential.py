@@ -12,6 +12,7 @@ The other tests check the harness itself: generators, shrinking and reproducer f
 from __future__ import annotations
 
 from collections import Counter
+from dataclasses import replace
 from pathlib import Path
 
 import pytest
@@ -95,8 +96,8 @@ def test_a_planted_bug_is_found_shrunk_and_saved(tmp_path: Path,
     def wrong(g, **options):
         solution = real(g, **options)
         if 3 in g.priority:
-            solution = type(solution)(not solution.verdict, None, solution.method, "planted",
-                                      solution.stats, solution.times)
+            solution = replace(solution, verdict=not solution.verdict, controller=None,
+                               reason="planted")
         return solution
 
     monkeypatch.setattr(differential, "solve_symbolic", wrong)

@@ -82,7 +82,8 @@ def test_timeout_stops_the_symbolic_engine(tmp_path: Path,
 
 def test_node_limit_is_refused_for_the_explicit_engine(lamps_grid: Path,
                                                        capsys: pytest.CaptureFixture[str]) -> None:
-    assert main(["check", str(lamps_grid), "--props", str(PROPS), "--max-nodes", "10"]) == 2
+    assert main(["check", str(lamps_grid), "--props", str(PROPS), "--max-nodes", "10",
+                 "--engine", "explicit"]) == 2
     assert capsys.readouterr().err.strip() == (
         f"almostsure: error: {lamps_grid}: --max-nodes apply to --engine symbolic only")
 

@@ -84,7 +84,8 @@ GRID_SLOW = {
 def _grid_case(tmp_path: Path, capsys: pytest.CaptureFixture[str], args: tuple[str, ...],
                expected: tuple[bool, int, int]) -> None:
     path = _generate(tmp_path, "unknown_grid.py", *args)
-    result = case_studies._check_json(capsys, str(path), "--props", GRID_PROPS)
+    result = case_studies._check_json(capsys, str(path), "--props", GRID_PROPS,
+                                      "--engine", "explicit")
     n = int(args[0])
     # the model as Storm builds it; the losing sink of disabled actions is one more
     assert (result["states"], result["sink"]) == (n * n + n + 3, True)

@@ -77,7 +77,7 @@ def test_local_folders_do_not_shadow_the_package(tmp_path: Path) -> None:
     api = subprocess.run([sys.executable, "-c", "import almostsure; "
                           f"print(almostsure.check({str(EXAMPLE)!r}).verdict)"],
                          cwd=tmp_path, capture_output=True, text=True, timeout=120)
-    assert api.stdout == "YES\n", api.stderr
+    assert api.stdout == "True\n", api.stderr
 
 
 def test_startup_benchmark_writes_its_table(tmp_path: Path) -> None:
