@@ -5,7 +5,7 @@
 Generates the cases of :func:`cases` (output paths, stale outputs, signals, concurrent runs,
 limit values, unbounded inputs, numbers, text and encodings, random mutations of the bundled
 models, and the slow corners of the issue; signals while the installed command starts up, and
-runs SIGKILLed while writing, then run again), runs each in a fresh ``python -m frontend.cli`` in
+runs SIGKILLed while writing, then run again), runs each in a fresh ``python -m almostsure`` in
 a folder of its own with a wall-clock cap (a *hang* past it) and an address-space cap, and
 classifies the result: an answer (0/1), a clean error (2, one line ``almostsure: error:``), a
 limit stop (3, one line ``almostsure: stopped:``), a signal stop (130/143), an internal error

@@ -36,13 +36,13 @@ class Terminated(BaseException):
     """SIGTERM, raised in the main thread like KeyboardInterrupt (so clean-ups run)."""
 
 
-def entry() -> int:
-    """The ``almostsure`` command (the console script): Ctrl-C and SIGTERM while the command
-    starts up (importing the engines takes about a second) give the same one line and
-    status as later, instead of a traceback or a silent death."""
+def entry(load_main: Callable[[], Callable[[], int]]) -> int:
+    """The ``almostsure`` command (the console script): ``load_main()`` imports the command
+    line and gives its ``main``; Ctrl-C and SIGTERM while it starts up give the same one line
+    and status as later, instead of a traceback or a silent death."""
     previous = signal.signal(signal.SIGTERM, _terminate)
     try:
-        from .cli import main
+        main = load_main()
     except KeyboardInterrupt:
         return _report("stopped", "interrupted", EXIT_INTERRUPTED)
     except Terminated:

@@ -9,7 +9,7 @@ from almostsure.explicit.check import check_controller
 from almostsure.explicit.cobuchi import INFINITE_LEVEL, parity_to_cobuchi
 from almostsure.frontend.priorities import PriorityClass, classify, normalise, reduced_size
 from almostsure.explicit.masks import bits
-from almostsure.explicit.methods import NotApplicable
+from almostsure.frontend.methods import NotApplicable
 from almostsure.explicit.solver import fast_path, solve
 
 

@@ -19,7 +19,7 @@ from almostsure.explicit import fixpoints as explicit_fixpoints
 from almostsure.explicit import product as explicit_product
 from almostsure.explicit.check import check_controller
 from almostsure.frontend.priorities import normalise
-from almostsure.explicit.methods import NotApplicable as ExplicitNotApplicable
+from almostsure.frontend.methods import NotApplicable as ExplicitNotApplicable
 from almostsure.explicit.solver import fast_path as explicit_fast_path
 from almostsure.explicit.solver import solve
 from almostsure.frontend.ir import ExplicitPomdp
@@ -30,9 +30,10 @@ from almostsure.symbolic.cobuchi import CoBuchiPomdp, cobuchi_as_is, normalised,
 from almostsure.symbolic.compile import compile_explicit
 from almostsure.symbolic.encoding import Encoding
 from almostsure.symbolic.fixpoints import almost_sure_reach, safe_region
-from almostsure.explicit.methods import NotApplicable
+from almostsure.frontend.methods import NotApplicable
 from almostsure.symbolic.solver import solve_symbolic
-from almostsure.symbolic.supports import GUESS_LAYOUTS, LAYOUTS, layout, reachable_states
+from almostsure.symbolic.layouts import GUESS_LAYOUTS
+from almostsure.symbolic.supports import LAYOUTS, layout, reachable_states
 from test_random import pomdps
 from test_table1 import ROWS, VERDICTS
 
