@@ -1,11 +1,14 @@
 """Exit statuses of the ``almostsure`` command, and the one line that explains each failure.
 
 0 winning (``verify``: accepted), 1 not winning (rejected), 2 bad input or usage, 3 stopped
-by a limit (or out of memory), 4 internal error (the traceback is saved to a file the line
-names), 5 a controller was found but a limit stopped its independent check, 130 interrupted (Ctrl-C), 143 terminated (SIGTERM).  Standard output and standard
-error never fail on a character they cannot encode (it is written as an escape), and a full
-standard output (an ``OSError`` without a file name: reading and writing files give
-:class:`InputError`) is a one-line error.
+by a limit (or out of memory), 4 internal error, 5 a controller found (YES) whose independent
+check a limit stopped, 130 interrupted (Ctrl-C), 143 terminated
+(SIGTERM).  An internal error is one line naming the exception and the file its report was
+saved to (the command line, the versions and the traceback, ready for a bug report); with
+``--debug`` (:func:`add_debug_argument`) the traceback is also printed on standard error.
+Standard output and standard error never fail on a character they cannot encode (it is
+written as an escape), and a full standard output (an ``OSError`` without a file name:
+reading and writing files give :class:`InputError`) is a one-line error.
 """
 
 from __future__ import annotations
@@ -14,8 +17,6 @@ import argparse
 import os
 import signal
 import sys
-import tempfile
-import traceback
 from collections.abc import Callable
 
 from .errors import InputError, printable
@@ -27,8 +28,31 @@ EXIT_UNCHECKED = 5
 EXIT_INTERRUPTED, EXIT_TERMINATED = 128 + signal.SIGINT, 128 + signal.SIGTERM
 
 
+def add_debug_argument(parser: argparse.ArgumentParser) -> None:
+    """``--debug``: the traceback of an internal error on standard error, after its line."""
+    parser.add_argument("--debug", action="store_true",
+                        help="on an internal error (exit status 4), also print the traceback "
+                             "on stderr (it is always saved to the file the error names)")
+
+
 class Terminated(BaseException):
     """SIGTERM, raised in the main thread like KeyboardInterrupt (so clean-ups run)."""
+
+
+def entry(load_main: Callable[[], Callable[[], int]]) -> int:
+    """The ``almostsure`` command (the console script): ``load_main()`` imports the command
+    line and gives its ``main``; Ctrl-C and SIGTERM while it starts up give the same one line
+    and status as later, instead of a traceback or a silent death."""
+    previous = signal.signal(signal.SIGTERM, _terminate)
+    try:
+        main = load_main()
+    except KeyboardInterrupt:
+        return _report("stopped", "interrupted", EXIT_INTERRUPTED)
+    except Terminated:
+        return _report("stopped", "terminated (SIGTERM)", EXIT_TERMINATED)
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+    return main()
 
 
 def run_command(command: Callable[[argparse.Namespace], int], args: argparse.Namespace,
@@ -57,12 +81,12 @@ def run_command(command: Callable[[argparse.Namespace], int], args: argparse.Nam
         return EXIT_ERROR
     except OSError as err:                  # files are InputErrors: this is standard output
         if err.filename is not None:
-            return _internal(err)
+            return _internal(err, getattr(args, "debug", False))
         _silence_stdout()
         return _report("error", f"cannot write the standard output: {err.strerror}",
                        EXIT_ERROR)
     except Exception as err:                # noqa: BLE001 - every other failure is a bug
-        return _internal(err)
+        return _internal(err, getattr(args, "debug", False))
     finally:
         signal.signal(signal.SIGTERM, previous)
 
@@ -76,9 +100,13 @@ def _report(kind: str, what: object, status: int) -> int:
     return status
 
 
-def _internal(err: BaseException) -> int:
-    """One line naming the exception and the file its traceback was saved to."""
-    text = "".join(traceback.format_exception(err))
+def _internal(err: BaseException, debug: bool = False) -> int:
+    """One line naming the exception and the file its report was saved to (and, with
+    ``debug``, the traceback after it)."""
+    import tempfile                         # here, as in _bug_report: a shorter start-up
+    import traceback
+    trace = "".join(traceback.format_exception(err))
+    text = _bug_report(trace)
     try:
         fd, path = tempfile.mkstemp(prefix="almostsure-traceback-", suffix=".txt")
         with os.fdopen(fd, "w", encoding="utf-8", errors="backslashreplace") as out:
@@ -90,8 +118,29 @@ def _internal(err: BaseException) -> int:
         message = printable(str(err))[:200]
     except Exception:                       # noqa: BLE001 - str() of a broken exception
         message = "?"
-    return _report("internal error", f"{type(err).__name__}: {message}; {where}",
-                   EXIT_INTERNAL)
+    status = _report("internal error", f"{type(err).__name__}: {message}; {where}",
+                     EXIT_INTERNAL)
+    if debug:
+        sys.stderr.write(trace)
+    return status
+
+
+def _bug_report(trace: str) -> str:
+    """What a bug report needs: the command line, the working folder, the versions and the
+    traceback."""
+    import importlib.metadata               # here: it costs the start-up 40 ms
+    import platform
+    try:
+        version = importlib.metadata.version("almostsure")
+    except importlib.metadata.PackageNotFoundError:
+        version = "unknown (not installed)"
+    command = " ".join(os.fsdecode(a) if isinstance(a, bytes) else a for a in sys.argv)
+    try:
+        folder = os.getcwd()
+    except OSError as err:                  # the working folder was removed
+        folder = f"unknown ({err.strerror})"
+    return (f"command: {command}\nworking folder: {folder}\nalmostsure {version}, Python "
+            f"{platform.python_version()}, {platform.platform()}\n\n{trace}")
 
 
 def _silence_stdout() -> None:

@@ -1,11 +1,10 @@
 """The controller a ``check`` run outputs, as the report, ``--json`` and ``show-controller``
-describe it (the hooks of ``cli.py``; the post-processing itself is
-``explicit/controller_shrink.py``, which ``cli.py`` runs with the independent checker).
+describe it (the post-processing itself is ``explicit/controller_shrink.py``, which the
+application runs with the independent checker).
 
-``cli.py`` leaves on the options of the run ``output_controller`` and ``shrunk`` (the
-post-processed controller and :class:`explicit.controller_shrink.Shrunk`), or
-``check_stopped`` (the limit that stopped the check); without them the output is the
-extracted controller.
+``shrunk`` is the post-processing's :class:`explicit.controller_shrink.Shrunk` (its
+``kind`` and ``sizes``), None when the extracted controller is output as it is;
+``check_stopped`` the limit that stopped the check, if one did.
 """
 
 from __future__ import annotations
@@ -17,18 +16,9 @@ from .controller_json import controller_from_json, read_json_object
 from .controller_text import show_controller
 
 
-def output_controller(args: argparse.Namespace, solution: Any) -> Any:
-    """The controller the run outputs: the post-processed one when it was made, else the
-    extracted one (None on NO)."""
-    made = getattr(args, "output_controller", None)
-    return made if made is not None else solution.controller
-
-
-def controller_fields(args: argparse.Namespace, solution: Any) -> dict[str, Any]:
-    """The ``--json`` keys of the output controller (README: ``controller_kind``,
+def controller_fields(controller: Any, shrunk: Any, check_stopped: str | None) -> dict[str, Any]:
+    """The ``--json`` keys of the output ``controller`` (README: ``controller_kind``,
     ``controller_output_nodes``, ``controller_sizes``, ``check_stopped``)."""
-    controller = output_controller(args, solution)
-    shrunk = getattr(args, "shrunk", None) if getattr(args, "output_controller", None) else None
     if controller is None:
         kind = None
     elif shrunk is not None:
@@ -38,15 +28,14 @@ def controller_fields(args: argparse.Namespace, solution: Any) -> dict[str, Any]
     return {"controller_kind": kind,
             "controller_output_nodes": None if controller is None else controller.num_nodes,
             "controller_sizes": None if shrunk is None else shrunk.sizes,
-            "check_stopped": getattr(args, "check_stopped", None)}
+            "check_stopped": check_stopped}
 
 
-def controller_summary(args: argparse.Namespace, solution: Any) -> str:
-    """The report's words for the output controller: '6 nodes, deterministic (16 extracted,
-    8 deterministic, 6 minimised)', '73 nodes, randomised at 20 nodes (146 extracted,
-    deterministic one of 27 rejected, 73 minimised)', '16 nodes' (the extracted one) or
-    '16 nodes, extracted, unchecked' (a limit stopped the check)."""
-    fields = controller_fields(args, solution)
+def controller_summary(fields: dict[str, Any]) -> str:
+    """The report's words for the output controller of :func:`controller_fields`: '6 nodes,
+    deterministic (16 extracted, 8 deterministic, 6 minimised)', '73 nodes, randomised at 20
+    nodes (146 extracted, deterministic one of 27 rejected, 73 minimised)', '16 nodes' (the
+    extracted one) or '16 nodes, extracted, unchecked' (a limit stopped the check)."""
     count = fields["controller_output_nodes"]
     text = f"{count} node{'' if count == 1 else 's'}"
     sizes = fields["controller_sizes"]

@@ -10,7 +10,8 @@ from __future__ import annotations
 import codecs
 import os
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
+from contextlib import contextmanager
 
 from .errors import InputError, line_column
 
@@ -19,6 +20,12 @@ CHUNK_BYTES = 2**20
 MAX_INPUT_BYTES = 64 * 2**20
 """The largest input file (64 MB; the largest model of the suites is under 5 MB)."""
 
+
+BETWEEN_CHUNKS: list[Callable[[], None]] = []
+"""Checks run after every chunk read (and by ``frontend.limits.check_states`` in the
+builders): :class:`frontend.limits.Limits` puts its memory check here, so that a read stops
+at ``--max-memory`` without waiting for the watchdog (which a busy machine may run too late
+while chunks of ``/dev/zero`` arrive)."""
 
 _STDIN_TEXT: list[str] = []
 """Standard input, once read: a later read of ``-`` in the same process (the properties file
@@ -32,6 +39,8 @@ def read_text(path: str | os.PathLike) -> str:
     A file that cannot be read, is too large, or holds an undecodable byte (located at its
     line and column, in characters) is an :class:`InputError`.
     """
+    if str(path) in _GIVEN:
+        return _GIVEN[str(path)]
     if str(path) == STDIN:
         if not _STDIN_TEXT:
             _STDIN_TEXT.append(_read(path))
@@ -55,6 +64,8 @@ def _read(path: str | os.PathLike) -> str:
                                      "expected a smaller input file", file)
                 chunks.append(chunk)
                 parts.append(_decoded(decoder, chunk, chunks, file))
+                for check in BETWEEN_CHUNKS:
+                    check()
             parts.append(_decoded(decoder, b"", chunks, file, final=True))
     except OSError as err:
         raise InputError(f"cannot read file: {err.strerror}", file) from None
@@ -122,3 +133,22 @@ def quote(text: str, limit: int = 40) -> str:
     if len(text) > limit:
         text = text[:limit - 3] + "..."
     return f"'{text}'"
+
+
+_GIVEN: dict[str, str] = {}
+"""Texts given by name instead of files (:func:`given_texts`)."""
+
+
+@contextmanager
+def given_texts(texts: Mapping[str, str]) -> Iterator[None]:
+    """Within the block, :func:`read_text` of a name in ``texts`` gives its text (line
+    endings made LF) instead of reading a file: the library API's models given as strings,
+    read by the same readers with the same messages (which cite the name)."""
+    saved = dict(_GIVEN)
+    _GIVEN.update({name: text.replace("\r\n", "\n").replace("\r", "\n")
+                   for name, text in texts.items()})
+    try:
+        yield
+    finally:
+        _GIVEN.clear()
+        _GIVEN.update(saved)

@@ -29,7 +29,7 @@ from .model import SymbolicModel
 
 @dataclass(frozen=True)
 class StateSet:
-    """A set of states as a BDD, with the set operations ``explicit.objective.classify``
+    """A set of states as a BDD, with the set operations ``frontend.objectives.classify``
     uses (``-``, ``&``, ``|``, emptiness; an empty Python set, the default of an
     ``Objective``, counts as the empty set)."""
 

@@ -48,11 +48,12 @@ from almostsure.frontend.prism_semantics import (DEADLOCK, PROBABILITY_TOLERANCE
                                       observation_text, probabilities_ok, toward_zero)
 
 from . import bits, ops
-from .backend import Bdd, live_nodes, new_bdd, pick
+from .backend import Bdd, live_nodes, new_bdd, pick, without_frames
 from .compile import StateCode
 from .encoding import Encoding
-from .expressions import MAX_VALUES, Evaluator, Value, constant, masked, refile
-from .fixpoints import reachable
+from .expressions import (MAX_VALUES, BeyondSymbolic, Evaluator, Value, constant, masked,
+                          refile)
+from .ops import reachable
 from .model import SymbolicModel
 
 Assignment = dict[str, bool]
@@ -108,13 +109,15 @@ def encode_prism(program: Program, constants: Mapping[str, str] = {},  # noqa: B
     sem = Semantics(program, constants, fix_deadlocks, disabled_to_sink)
     try:
         return _Encoder(sem, backend, reordering, max_nodes, max_values).model(file)
-    except RecursionError:
-        raise sem.error("the model's expressions are nested too deeply for the symbolic "
-                        "builder", None) from None
+    except RecursionError as err:
+        without_frames(err)
+        error = sem.error("the model's expressions are nested too deeply for the symbolic "
+                          "builder", None)
+        raise BeyondSymbolic(error.message, error.file, error.line, error.column) from None
     except (InputError, LimitReached) as err:
         # Drop the frames that hold BDDs: a caller keeping the error (and its traceback)
         # would otherwise keep nodes alive until after their manager is gone.
-        raise err.with_traceback(None) from None
+        raise without_frames(err) from None
 
 
 class _Encoder:
@@ -516,7 +519,7 @@ def _evaluate(sem: Semantics, enc: Encoding, variables: list[Var], labels: Mappi
 
 def _check(sem: Semantics, variables: list[Var], labels: Mapping[str, Bdd], file: str,
            expr: Expr, kind: str, wrong: str) -> None:
-    """``explicit.objective.check_expression`` on this model: the explicit engine's messages
+    """``frontend.state_expressions.check_expression`` on this model: the explicit engine's messages
     for unknown names and labels and for types (``kind``, ``wrong``) in a property."""
     check_expression(expr, kind, wrong, [v.name for v in variables],
                      [v.init for v in variables], list(labels),

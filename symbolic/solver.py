@@ -1,4 +1,4 @@
-"""The BDD pipeline: ``solve_symbolic(G, layout) -> SymbolicSolution``.
+"""The BDD pipeline: ``solve_symbolic(G, layout) -> Solution``.
 
 The same stages as ``explicit/solver.py`` (ALGORITHM.md 2): compile G, normalise, reduce to
 coBuchi, build the belief supports in the chosen layout and G-hat over them, solve W_safe
@@ -10,88 +10,52 @@ the explicit engine.
 from __future__ import annotations
 
 import time
-from collections.abc import Callable, Iterator
-from contextlib import contextmanager
-from dataclasses import dataclass, field
+from collections.abc import Callable
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 from almostsure.frontend.priorities import PriorityClass, classify, reduced_count
-from almostsure.explicit.methods import NotApplicable, choose_method
+from almostsure.frontend.methods import NotApplicable, choose_method
 from almostsure.frontend.ir import Controller, ExplicitPomdp
+from almostsure.frontend.pipeline import (Progress, Run, Solution, fast_reason, general_reason,
+                                          witness)
 
-from . import backend, ops
+from . import backend, belief, ops
 from .backend import Bdd
 from .belief import BeliefPomdp, guess_product, support_product
 from .cobuchi import cobuchi_as_is, normalised, parity_to_cobuchi
 from .compile import SymbolicPomdp, compile_explicit
 from .controller import extract, uniform_controller
-from .fixpoints import (Winning, almost_sure_buchi, almost_sure_reach, reachable,
-                        safe_region)
-from .supports import LAYOUTS as SUPPORT_LAYOUTS, layout as build_layout
-from .antichain import OverBudget, solve_antichain, winning_support
+from .fixpoints import Winning, almost_sure_buchi, almost_sure_reach, safe_region
+from .layouts import LAYOUTS, LISTED_LIMIT, LISTED_STATES
+from .ops import reachable
+from .supports import layout as build_layout
+from .antichain import solve_antichain, winning_support
+from .budget import OverBudget
 from .certificate import Certificate
 from .support_controller import count_supports, listed_controller
 
-LAYOUTS = ("auto", *SUPPORT_LAYOUTS, "antichain")
-"""How the engine keeps belief supports: listed in one of the support layouts, or not
-listed at all (``antichain``: downward-closed families, reachability and Buchi only);
-``auto`` chooses (:func:`choose_layout`)."""
-
-LISTED_STATES, LISTED_LIMIT = 1_000, 2_000
-"""The antichain method lists its certified controller (for the product-chain checker, the
-controller file and DOT) on models of at most LISTED_STATES states, when at most
-LISTED_LIMIT supports are reachable under it; otherwise the certificate is the witness."""
-
-
-@dataclass(frozen=True)
-class SymbolicSolution:
-    """Verdict, witness and measurements, with the keys of ``explicit.solver.Solution``.
-
-    ``stats`` adds ``bdd_backend``, ``bdd_peak_nodes`` (CUDD's peak of live nodes),
-    ``layout`` and ``iterations`` (rounds of every fixpoint, by name).  The antichain
-    layout gives a YES with its ``certificate`` for ``model`` (the normalised POMDP it was
-    computed on; ``symbolic.certificate.check_certificate`` checks it), and the listed
-    ``controller`` only where it has at most ``LISTED_LIMIT`` nodes.
-    """
-
-    verdict: bool
-    controller: Controller | None
-    method: str
-    reason: str
-    stats: dict[str, Any] = field(default_factory=dict)
-    times: dict[str, float] = field(default_factory=dict)
-    certificate: Certificate | None = None
-    model: SymbolicPomdp | None = None
-
-
-Progress = Callable[[str, dict[str, Any]], None]
-
-
 @dataclass
-class _Run:
-    bdd: Any
-    progress: Progress | None = None
-    stats: dict[str, Any] = field(default_factory=dict)
-    times: dict[str, float] = field(default_factory=dict)
+class _Run(Run):
+    """A run of the BDD engine: progress reports carry the live nodes of ``bdd``; every
+    fixpoint's rounds are kept by name in ``iterations``."""
+
+    bdd: Any = None
     iterations: dict[str, int] = field(default_factory=dict)
 
-    @contextmanager
-    def phase(self, name: str) -> Iterator[None]:
-        if self.progress is not None:
-            self.progress(name, dict(self.stats, bdd_nodes=len(self.bdd)))
-        start = time.perf_counter()
-        yield
-        self.times[name] = self.times.get(name, 0.0) + time.perf_counter() - start
+    def reported(self) -> dict[str, Any]:
+        return dict(self.stats, bdd_nodes=len(self.bdd))
 
     def solution(self, m: SymbolicPomdp, verdict: bool, controller: Controller | None,
                  method: str, reason: str, certificate: Certificate | None = None
-                 ) -> SymbolicSolution:
+                 ) -> Solution:
         info = backend.stats(m.enc.bdd)
         self.stats.update(bdd_backend=info["backend"], bdd_vars=info["vars"],
                           bdd_peak_nodes=info["peak_live_nodes"],
                           bdd_final_nodes=info["live_nodes"], iterations=self.iterations)
-        return SymbolicSolution(verdict, controller, method, reason, self.stats, self.times,
-                                certificate, m if certificate is not None else None)
+        return Solution(verdict=verdict, controller=controller, method=method, reason=reason,
+                        stats=self.stats, times=self.times, certificate=certificate,
+                        model=m if certificate is not None else None)
 
 
 def fast_path(m: SymbolicPomdp) -> str | None:
@@ -145,7 +109,7 @@ def antichain_pays(states: int, classes: int, count_supports: Callable[[], int |
 def solve_symbolic(g: ExplicitPomdp, layout: str = "hybrid", method: str = "auto",
                    extract_controller: bool = True, bdd: str | None = None,
                    reordering: bool = False, progress: Progress | None = None
-                   ) -> SymbolicSolution:
+                   ) -> Solution:
     """Almost-sure parity under finite memory, on BDDs (``bdd`` "cudd" or "autoref",
     ``reordering`` switches CUDD's dynamic reordering on): G compiled, then
     :func:`solve_pomdp`."""
@@ -158,7 +122,7 @@ def solve_symbolic(g: ExplicitPomdp, layout: str = "hybrid", method: str = "auto
 def solve_pomdp(m: SymbolicPomdp, layout: str = "hybrid", method: str = "auto",
                 extract_controller: bool = True, times: dict[str, float] | None = None,
                 progress: Progress | None = None, budget_s: float | None = None
-                ) -> SymbolicSolution:
+                ) -> Solution:
     """Almost-sure parity under finite memory for a POMDP on BDDs.
 
     ``layout`` is "auto" (:func:`choose_layout`, with the antichain layout's time budget),
@@ -178,7 +142,8 @@ def solve_pomdp(m: SymbolicPomdp, layout: str = "hybrid", method: str = "auto",
         layout = choose_layout(m, method)
         if layout == "antichain":
             budget, fallback = antichain_budget(m), True
-    run = _Run(m.enc.bdd, progress, times=dict(times or {}))
+    m = replace(m, enc=m.enc.fork())       # this run's layout groups stay its own
+    run = _Run(progress, times=dict(times or {}), bdd=m.enc.bdd)
     n = int(m.enc.bdd.count(m.states, nvars=len(m.enc.vars(m.state))))
     run.stats.update(states=n, reduced_states=reduced_count(frozenset(m.priority), n),
                      layout=layout)
@@ -224,7 +189,7 @@ def _product_stats(run: _Run, gh: BeliefPomdp) -> None:
     have the same moves): where that observation is reached again, it counts one more."""
     supports = gh.layout
     observations = gh.count(gh.observations, hidden=False)
-    if gh.guesses and ops.successors(gh, gh.observations) & gh.initial != gh.layout.enc.bdd.false:
+    if gh.guesses and belief.successors(gh, gh.observations) & gh.initial != gh.layout.enc.bdd.false:
         observations += 1
     run.stats.update(supports=supports.num_supports, max_support=supports.max_support,
                      product_states=gh.count(gh.action_states),
@@ -236,16 +201,11 @@ def _verdict(g: SymbolicPomdp, gh: BeliefPomdp, win: Winning, extract_controller
              run: _Run) -> tuple[bool, Controller | None]:
     """Winning iff the initial observation is in Z*; then extract the controller if asked."""
     winning = gh.initial & ~win.region == gh.layout.enc.bdd.false
-    controller = None
-    if winning and extract_controller:
-        with run.phase("controller"):
-            controller = extract(g, gh, win)
-        run.stats["controller_nodes"] = controller.num_nodes
-    return winning, controller
+    return winning, witness(run, winning, extract_controller, lambda: extract(g, gh, win))
 
 
 def _solve_general(m: SymbolicPomdp, layout: str, kind: PriorityClass,
-                   extract_controller: bool, run: _Run) -> SymbolicSolution:
+                   extract_controller: bool, run: _Run) -> Solution:
     with run.phase("reduce"):
         h = cobuchi_as_is(m) if kind is PriorityClass.COBUCHI else parity_to_cobuchi(m)
     with run.phase("supports"):
@@ -259,8 +219,7 @@ def _solve_general(m: SymbolicPomdp, layout: str, kind: PriorityClass,
     run.iterations.update({f"safe_{k}": v for k, v in safe.stats.items()})
     run.iterations.update({f"reach_{k}": v for k, v in win.stats.items()})
     winning, controller = _verdict(m, gh, win, extract_controller, run)
-    reason = ("the initial belief is in the winning region" if winning else
-              "the initial belief is not in the winning region of the belief-observation product")
+    reason = general_reason(winning)
     return run.solution(m, winning, controller, "general", reason)
 
 
@@ -277,7 +236,7 @@ def can_reach(m: SymbolicPomdp, target: Bdd) -> Bdd:
 
 
 def _solve_fast(m: SymbolicPomdp, layout: str, method: str,
-                extract_controller: bool, run: _Run) -> SymbolicSolution:
+                extract_controller: bool, run: _Run) -> Solution:
     with run.phase("supports"):
         alive = can_reach(m, m.priority[0])
         supports = build_layout(layout, m, {"target": m.priority[0], "alive": alive},
@@ -286,22 +245,16 @@ def _solve_fast(m: SymbolicPomdp, layout: str, method: str,
         gh = support_product(supports)
     _product_stats(run, gh)
     with run.phase("fixpoints"):
-        within = gh.observations & ops.obs_cover(gh, supports.marked["alive"])
+        within = gh.observations & belief.obs_cover(gh, supports.marked["alive"])
         win = (almost_sure_reach(gh, gh.target, within) if method == "reach"
                else almost_sure_buchi(gh, gh.target, within))
     run.iterations.update({f"{method}_{k}": v for k, v in win.stats.items()})
     winning, controller = _verdict(m, gh, win, extract_controller, run)
-    return run.solution(m, winning, controller, method, _fast_reason(method, winning))
-
-
-def _fast_reason(method: str, winning: bool) -> str:
-    goal = "reached" if method == "reach" else "visited infinitely often"
-    return (f"priority-0 states are {goal} almost surely from the initial belief" if winning
-            else f"no controller makes sure the priority-0 states are {goal}")
+    return run.solution(m, winning, controller, method, fast_reason(method, winning))
 
 
 def _solve_antichain(m: SymbolicPomdp, method: str, extract_controller: bool,
-                     run: _Run, budget: float | None = None) -> SymbolicSolution:
+                     run: _Run, budget: float | None = None) -> Solution:
     """The fast path on downward-closed families of supports (symbolic/antichain.py): no
     support is listed; a YES carries its certificate."""
     def progress(stats: dict[str, int]) -> None:
@@ -322,5 +275,5 @@ def _solve_antichain(m: SymbolicPomdp, method: str, extract_controller: bool,
         with run.phase("controller"):
             controller = listed_controller(m, cert, LISTED_LIMIT)
         run.stats["controller_nodes"] = None if controller is None else controller.num_nodes
-    return run.solution(m, winning, controller, method, _fast_reason(method, winning),
+    return run.solution(m, winning, controller, method, fast_reason(method, winning),
                         cert if winning else None)

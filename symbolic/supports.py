@@ -49,11 +49,10 @@ from . import backend, bits, ops
 from .backend import Bdd
 from .compile import StateCode, SymbolicPomdp
 from .encoding import Encoding
-from .fixpoints import reachable
+from .ops import reachable
 
-LAYOUTS = ("hybrid", "full", "sets")
-GUESS_LAYOUTS = ("hybrid", "full")
-"""The layouts with numbered positions, hence with a guess product."""
+from .layouts import SUPPORT_LAYOUTS as LAYOUTS
+
 CLUSTER_NODES = 10_000
 """Largest conjunction of per-bit parts of a set image kept as one part (measured on the
 paper's 4x4 and 5x5 grids: 1 part per bit was 3-6 times slower, one monolithic part 2-4
@@ -125,13 +124,10 @@ def layout(name: str, base: SymbolicPomdp, marks: Mapping[str, Bdd],
            guesses: bool) -> SupportLayout:
     """The supports of ``base`` in layout ``name`` (one of LAYOUTS); with ``guesses``
     the groups of the guess product (phase, r, rho) are declared with them."""
-    if name == "full":
-        return full_layout(base, marks, guesses)
-    if name == "hybrid":
-        return hybrid_layout(base, marks, guesses)
-    if name == "sets":
-        return sets_layout(base, marks, guesses)
-    raise ValueError(f"unknown layout {name!r}; expected one of {', '.join(LAYOUTS)}")
+    builders = {"full": full_layout, "hybrid": hybrid_layout, "sets": sets_layout}
+    if name not in builders:
+        raise ValueError(f"unknown layout {name!r}; expected one of {', '.join(LAYOUTS)}")
+    return builders[name](base, marks, guesses)
 
 
 def _declare(enc: Encoding, support: list[tuple[str, int, bool]], position: tuple[str, int],

@@ -59,8 +59,8 @@ from hypothesis import strategies as st
 
 from almostsure.explicit.bruteforce import find_winning_controller
 from almostsure.explicit.check import check_controller
-from almostsure.frontend.priorities import PriorityClass, classify, normalise
 from almostsure.explicit.cobuchi import to_mask_pomdp
+from almostsure.frontend.priorities import PriorityClass, classify, normalise
 from almostsure.explicit.ltl_product import automaton_product
 from almostsure.frontend.objectives import KINDS, Objective
 from almostsure.explicit.objective import apply_objective, with_priorities
@@ -76,7 +76,7 @@ from almostsure.frontend.props import (And, Atom, BoolConst, Eventually, Formula
 from mdp_oracle import mdp_parity_wins
 from almostsure.symbolic.solver import solve_symbolic
 from almostsure.symbolic.solver import LAYOUTS as SOLVER_LAYOUTS
-from almostsure.symbolic.supports import GUESS_LAYOUTS
+from almostsure.symbolic.layouts import GUESS_LAYOUTS
 
 LAYOUTS = tuple(layout for layout in SOLVER_LAYOUTS if layout != "auto")
 """Every layout of the symbolic engine ("auto" only chooses among them)."""

@@ -53,8 +53,8 @@ def test_symbolic_engine_builds_and_solves_it(lamps_grid: Path,
                    "--no-check", "--json", "--quiet"])
     result = json.loads(capsys.readouterr().out)
     assert status == 0 and result["verdict"] is True
-    assert (result["states"], result["supports"], result["max_support"]) == (
-        22 * 2**20 + 2, 109, 14 * 2**20)
+    assert (result["states"], result["sink"], result["parity_states"], result["supports"],
+            result["max_support"]) == (22 * 2**20 + 1, True, 22 * 2**20 + 2, 109, 14 * 2**20)
     assert result["layout"] == "sets"
 
 
@@ -82,7 +82,8 @@ def test_timeout_stops_the_symbolic_engine(tmp_path: Path,
 
 def test_node_limit_is_refused_for_the_explicit_engine(lamps_grid: Path,
                                                        capsys: pytest.CaptureFixture[str]) -> None:
-    assert main(["check", str(lamps_grid), "--props", str(PROPS), "--max-nodes", "10"]) == 2
+    assert main(["check", str(lamps_grid), "--props", str(PROPS), "--max-nodes", "10",
+                 "--engine", "explicit"]) == 2
     assert capsys.readouterr().err.strip() == (
         f"almostsure: error: {lamps_grid}: --max-nodes apply to --engine symbolic only")
 

@@ -4,7 +4,8 @@ Output paths are checked before any analysis (exit 2, one pinned line); outputs 
 place together or not at all; a NO answer or a limit stop removes an earlier run's outputs;
 a failing, interrupted or concurrent run leaves the complete previous set or the complete new
 one, and never changes an input (checksums before and after).  Exit statuses: 4 for an
-internal error (traceback saved to a file), 130 / 143 for Ctrl-C / SIGTERM.  Limit values are
+internal error (traceback saved to a file, and printed with ``--debug``), 130 / 143 for
+Ctrl-C / SIGTERM; the temporaries a SIGKILL leaves are removed by the next run.  Limit values are
 validated; reads are bounded; ``-`` is standard input.
 """
 
@@ -25,10 +26,13 @@ from pathlib import Path
 import pytest
 
 import almostsure.cli as cli
+import almostsure.frontend.limits as limits
 import almostsure.frontend.textfile as textfile
 from almostsure.cli import main
 from almostsure.frontend.exits import Terminated
+from almostsure.frontend.limits import LimitReached, Limits
 from almostsure.frontend.outputs import OutputSet
+from test_bad_inputs import GENERATED_TEXT
 from test_cli_outputs import blind_model
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -260,6 +264,75 @@ def test_the_commit_waits_for_the_folder_lock(tmp_path: Path) -> None:
     assert target.read_text(encoding="utf-8") == "new\n"
 
 
+def _hidden(folder: Path) -> list[str]:
+    return sorted(p.name for p in folder.iterdir() if p.name.startswith("."))
+
+
+KILLED_WHILE_RENAMING = """
+import os, signal, sys
+import almostsure.cli as cli
+import almostsure.frontend.limits as limits
+os.replace = lambda *paths: os.kill(os.getpid(), signal.SIGKILL)
+cli.main(sys.argv[1:])
+"""
+
+
+def test_a_killed_runs_temporaries_are_removed_by_the_next_run(previous: Path,
+                                                                 tmp_path: Path) -> None:
+    """SIGKILL cannot be caught: killed at its first rename, a run leaves its hidden
+    temporaries (controller and DOT: this model's answer has no shield) next to the complete
+    previous outputs; the next run that writes there removes them."""
+    other = tmp_path / "other.txt"
+    other.write_text(OTHER_YES, encoding="utf-8")
+    before = checksums(previous)
+    killed = subprocess.run([sys.executable, "-c", KILLED_WHILE_RENAMING, "check", str(other),
+                             "--quiet", *outputs(previous)], cwd=ROOT, capture_output=True,
+                            text=True, timeout=60)
+    assert killed.returncode == -signal.SIGKILL
+    left = _hidden(previous)
+    assert [name.split(".almostsure-")[0] for name in left] == [".c.dot", ".c.json"]
+    assert all(name.endswith(".tmp") for name in left)
+    assert {k: v for k, v in checksums(previous).items() if "/." not in k} == before
+    assert main(["check", str(other), "--quiet", *outputs(previous)]) == 0
+    assert sorted(p.name for p in previous.iterdir()) == ["c.dot", "c.json"]
+    assert json.loads((previous / "c.json").read_text(encoding="utf-8"))["model"] == "other"
+
+
+HOLDING_A_TEMPORARY = """
+import sys, time
+from almostsure.frontend.outputs import OutputSet
+outputs = OutputSet({"--controller": sys.argv[1]}, {})
+print(outputs._staged("--controller", "in progress\\n")[0], flush=True)
+time.sleep(120)
+"""
+
+
+def test_a_live_runs_temporary_is_kept(tmp_path: Path) -> None:
+    """A run still writing holds the lock on its temporary: another run's clean-up keeps it;
+    once that run is killed, the next clean-up removes it.  Files that only look like
+    temporaries (other names, a symlink) are never touched."""
+    target = tmp_path / "c.json"
+    decoys = [tmp_path / ".c.json.tmp", tmp_path / "c.json.almostsure-x.tmp"]
+    for decoy in decoys:
+        decoy.write_text("mine\n", encoding="utf-8")
+    (tmp_path / ".c.json.almostsure-link.tmp").symlink_to(decoys[0])
+    holder = subprocess.Popen([sys.executable, "-c", HOLDING_A_TEMPORARY, str(target)],
+                              cwd=ROOT, stdout=subprocess.PIPE, text=True)
+    try:
+        temporary = Path(holder.stdout.readline().strip())
+        assert temporary.parent == tmp_path and temporary.read_text() == "in progress\n"
+        assert main(["check", str(YES), "--quiet", "--controller", str(target)]) == 0
+        assert temporary.exists()
+    finally:
+        holder.kill()
+        holder.wait(30)
+    assert main(["check", str(YES), "--quiet", "--controller", str(target)]) == 0
+    assert not temporary.exists()
+    assert sorted(p.name for p in tmp_path.iterdir()) == [
+        ".c.json.almostsure-link.tmp", ".c.json.tmp", "c.json", "c.json.almostsure-x.tmp"]
+    assert all(decoy.read_text(encoding="utf-8") == "mine\n" for decoy in decoys)
+
+
 # ---- real processes: signals and concurrency ------------------------------------------------
 
 
@@ -282,6 +355,29 @@ def test_a_signal_gives_one_line_and_keeps_the_previous_outputs(
     out, err = process.communicate(timeout=30)
     assert (process.returncode, out, err) == (status, "", line)
     assert checksums(previous, tmp_path) == before
+
+
+COMMAND = Path(sys.executable).parent / "almostsure"
+
+
+@pytest.mark.skipif(not COMMAND.exists(), reason="the almostsure command is not installed")
+@pytest.mark.parametrize("delay", [0.3, 0.6, 1.0])
+@pytest.mark.parametrize("signum, status, line", [
+    (signal.SIGINT, 130, "almostsure: stopped: interrupted\n"),
+    (signal.SIGTERM, 143, "almostsure: stopped: terminated (SIGTERM)\n"),
+])
+def test_a_signal_during_the_start_up_is_the_same_one_line(
+        delay: float, signum: int, status: int, line: str, tmp_path: Path) -> None:
+    """The installed command, signalled while it imports the engines (about a second) or
+    just after: the line and status of a signal during the analysis, never a traceback."""
+    model = tmp_path / "blind.txt"
+    model.write_text(blind_model(30), encoding="utf-8")      # a run of minutes
+    process = subprocess.Popen([COMMAND, "check", str(model), "--quiet"], text=True,
+                               stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    time.sleep(delay)
+    process.send_signal(signum)
+    out, err = process.communicate(timeout=30)
+    assert (process.returncode, out, err) == (status, "", line)
 
 
 def test_concurrent_runs_end_with_one_complete_set(tmp_path: Path) -> None:
@@ -327,6 +423,32 @@ def test_an_internal_error_is_one_line_and_a_saved_traceback(
     assert "Traceback (most recent call last)" in trace.read_text(encoding="utf-8")
     trace.unlink()
     assert checksums(previous) == before
+
+
+def test_debug_prints_the_traceback_and_the_report_names_the_command(
+        monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]) -> None:
+    """``--debug`` (every subcommand): the one line, then the traceback on stderr; the saved
+    report starts with the command line, the working folder and the versions."""
+    def broken(*args: object, **options: object) -> None:
+        raise RuntimeError("boom")
+
+    monkeypatch.setattr(cli, "solve", broken)
+    monkeypatch.setattr(sys, "argv", ["almostsure", "check", str(YES), "--debug"])
+    assert main(["check", str(YES), "--quiet", "--debug"]) == 4
+    first, *trace = capsys.readouterr().err.splitlines()
+    head, saved = first.split("; traceback saved to ")
+    assert head == "almostsure: internal error: RuntimeError: boom"
+    assert trace[0] == "Traceback (most recent call last):"
+    assert trace[-1] == "RuntimeError: boom"
+    report = Path(saved).read_text(encoding="utf-8").splitlines()
+    Path(saved).unlink()
+    assert report[:2] == [f"command: almostsure check {YES} --debug",
+                          f"working folder: {os.getcwd()}"]
+    assert report[2].startswith("almostsure 0.1.0, Python 3.")
+    assert report[4:] == trace
+    for command in (["verify", str(YES), str(YES)], ["simulate", str(YES), str(YES)],
+                    ["translate", "F a"]):
+        assert cli._parser().parse_args([*command, "--debug"]).debug
 
 
 def test_out_of_memory_is_a_limit(monkeypatch: pytest.MonkeyPatch,
@@ -395,6 +517,23 @@ def test_simulate_streams_a_long_trace(previous: Path) -> None:
     assert len(done.stdout.splitlines()) > 1000
 
 
+SIX_PAIRS = " & ".join(f'(G F "a{i}" | F G "b{i}")' for i in range(6))
+
+
+@pytest.mark.parametrize("limit, line", [
+    (["--max-states", "50"], "limit of 50 states (--max-states) reached by the LTL translation "
+                             "(51 states of the monitors' product)"),
+    (["--timeout", "1"], "time limit of 1 s reached"),
+])
+def test_translate_stops_at_a_limit(limit: list[str], line: str,
+                                    capsys: pytest.CaptureFixture[str]) -> None:
+    """Six Rabin-like conjuncts take our translator minutes: translate has the limits too."""
+    began = time.perf_counter()
+    assert main(["translate", SIX_PAIRS, "--stats", *limit]) == 3
+    assert time.perf_counter() - began < 3
+    assert capsys.readouterr() == ("", f"almostsure: stopped: {line}\n")
+
+
 # ---- unbounded and unusual inputs -------------------------------------------------------------
 
 
@@ -413,6 +552,28 @@ def test_an_endless_file_stops_at_the_memory_limit() -> None:
     assert (done.returncode, done.stderr) == (
         3, "almostsure: stopped: memory limit of 80 MB reached during parse; statistics so "
            "far: none\n")
+
+
+def test_a_read_checks_the_memory_limit_between_chunks(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Without waiting for the watchdog (here: never scheduled), the read stops at the first
+    chunk past the limit."""
+    monkeypatch.setattr(limits, "POLL_SECONDS", 3600)
+    monkeypatch.setattr(limits, "resident_mb", lambda: 1000.0)
+    with pytest.raises(LimitReached) as stop, Limits(None, 100):
+        textfile.read_text("/dev/zero")
+    assert str(stop.value) == "memory limit of 100 MB reached"
+    assert textfile.BETWEEN_CHUNKS == []
+
+
+def test_a_fifo_properties_file_stops_at_the_timeout(tmp_path: Path) -> None:
+    """The properties file is read before the first property's run: under the limits too
+    (it waited for ever)."""
+    fifo = tmp_path / "fifo.props"
+    os.mkfifo(fifo)
+    began = time.perf_counter()
+    done = run("check", str(SHUTTLE), "--props", str(fifo), "--timeout", "1", "--quiet")
+    assert time.perf_counter() - began < 20     # start-up included, on a busy machine
+    assert (done.returncode, done.stderr) == (3, "almostsure: stopped: time limit of 1 s reached\n")
 
 
 def test_random_bytes_are_an_encoding_error_at_once(tmp_path: Path,
@@ -440,9 +601,14 @@ def test_standard_input_is_a_model() -> None:
     assert done.stdout.splitlines()[0] == "model:      learn the world once, then exploit (-)"
 
 
-def test_standard_input_is_a_properties_file_or_a_controller(previous: Path) -> None:
+def test_standard_input_is_a_properties_file_an_automaton_or_a_controller(
+        previous: Path) -> None:
     done = run("check", str(SHUTTLE), "--props", "-", "--quiet",
                input='Pmax=? [ F "delivery" ]\n')
+    assert done.returncode == 0 and "verdict:    YES" in done.stdout
+    done = run("check", str(SHUTTLE), "--hoa", "-", "--quiet", input=(
+        'HOA: v1\nStates: 1\nStart: 0\nAP: 1 "delivery"\nAcceptance: 1 Inf(0)\n--BODY--\n'
+        "State: 0\n[0] 0 {0}\n[!0] 0\n--END--\n"))
     assert done.returncode == 0 and "verdict:    YES" in done.stdout
     done = run("verify", str(YES), "-", input=(previous / "c.json").read_text(encoding="utf-8"))
     assert done.returncode == 0 and done.stdout.startswith("controller accepted")
@@ -556,3 +722,44 @@ def test_the_files_of_the_standard_streams_are_refused(tmp_path: Path) -> None:
         2, f"almostsure: error: --dot: '{model}' is the standard input, expected a different "
            "file\n")
     assert model.read_bytes() == YES.read_bytes()
+
+
+# ---- the issue's slow corners -----------------------------------------------------------------
+
+RABIN_10 = ('HOA: v1\nStates: 1\nStart: 0\nAP: 1 "delivery"\nacc-name: Rabin 10\n'
+            "Acceptance: 20 " + " | ".join(f"(Fin({2 * i}) & Inf({2 * i + 1}))" for i in range(10))
+            + "\n--BODY--\nState: 0\n[0] 0 {" + " ".join(map(str, range(1, 20, 2)))
+            + "}\n[!0] 0 {" + " ".join(map(str, range(0, 20, 2))) + "}\n--END--\n")
+
+
+def test_a_hoa_automaton_with_10_rabin_pairs_is_answered_at_once(tmp_path: Path) -> None:
+    """About 380 bytes; its Zielonka tree over 20 colours has 10! leaves (over 30 s and
+    690 MB before the colours on the same edges were merged)."""
+    hoa = tmp_path / "rabin.hoa"
+    hoa.write_text(RABIN_10, encoding="utf-8")
+    began = time.perf_counter()
+    done = run("check", str(SHUTTLE), "--hoa", str(hoa), "--json", "--timeout", "20")
+    assert time.perf_counter() - began < 10     # start-up included, on a busy machine
+    assert (done.returncode, done.stderr) == (1, "")
+    assert json.loads(done.stdout)["verdict"] is False   # "delivery" cannot hold for ever
+
+
+@pytest.mark.parametrize("model, engine, limit, line", [
+    ("prism_16bit_observable.prism", "symbolic", ["--timeout", "2"],
+     "time limit of 2 s reached during parse; statistics so far: none"),
+    ("prism_16bit_counter.prism", "explicit", ["--max-memory", "300"],
+     "memory limit of 300 MB reached during product; statistics so far: states 65537, "
+     "reduced_states 65538"),
+])
+def test_a_16_bit_range_stops_at_the_limit(model: str, engine: str, limit: list[str],
+                                           line: str, tmp_path: Path) -> None:
+    """A 16-bit variable: the explicit engine lists 65536 supports of growing size, the BDD
+    engine orders 65536 observations by their first BFS layer (a scan per observation); the
+    limits stop both, in phases that take minutes here (the pinned phases hold on a machine
+    many times faster).  experiments/attack.py runs more of these, with peak memory."""
+    path = tmp_path / model
+    path.write_text(GENERATED_TEXT[model], encoding="utf-8")
+    began = time.perf_counter()
+    done = run("check", str(path), "--prop", GOAL, "--engine", engine, "--quiet", *limit)
+    assert time.perf_counter() - began < 15     # start-up included, on a busy machine
+    assert (done.returncode, done.stdout, done.stderr) == (3, "", f"almostsure: stopped: {line}\n")

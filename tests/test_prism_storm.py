@@ -36,10 +36,13 @@ import pytest
 from almostsure.explicit.prism_build import build_explicit
 
 from almostsure.frontend.constants import parse_constants
+from almostsure.cli import main
+from almostsure.frontend.drn import read_drn
 from almostsure.frontend.errors import InputError
 from almostsure.frontend.ir import ExplicitModel
 from almostsure.frontend.prism_parser import parse_program, read_program
-from test_prism_build import EXPECTED, LARGER, REFUSED, ROVER, STORM_DIALECT, SYNC
+from test_prism_build import (EXPECTED, LARGER, MODULO_ERRORS, REFUSED, ROVER, STORM_DIALECT,
+                              SYNC, _MODULO_MODEL)
 
 stormpy = pytest.importorskip("stormpy")
 
@@ -314,6 +317,29 @@ def test_storm_dialect_is_storms_model(tmp_path: Path, name: str) -> None:
     compare(result.model, storm_build(path, constants), detailed=True)
 
 
+def test_storm_modulo_labels_are_storms(tmp_path: Path) -> None:
+    """Storm's ``%`` in labels (STORM_DIALECT["modulo"]): each label holds in
+    the states where Storm's labelling has it, -3 % 3 = 3 included."""
+    path = tmp_path / "modulo.prism"
+    path.write_text(STORM_DIALECT["modulo"][0], encoding="utf-8")
+    ours = build_explicit(read_program(path), {}).model
+    storm = storm_build(path)
+    keys = storm_valuations(storm, ours)
+    for label in ("goal", "third"):       # the observable "odd": in the observations
+        theirs = {keys[s] for s in storm.labeling.get_states(label)}
+        assert theirs == {ours.valuations[s] for s in ours.labels[label]}, label
+    assert {ours.states[s] for s in ours.labels["third"]} == {"x=-3, o=0"}
+
+
+@pytest.mark.parametrize("value", ["x % 3 % 2", "x ^ 2 % 3", "x % 2 ^ 2", "x % % 2"])
+def test_storm_refuses_chained_modulo_too(tmp_path: Path, value: str) -> None:
+    assert value in MODULO_ERRORS
+    path = tmp_path / "m.prism"
+    path.write_text(_MODULO_MODEL.replace("VALUE", value), encoding="utf-8")
+    with pytest.raises(RuntimeError, match="Parsing error at 5:"):
+        stormpy.parse_prism_program(str(path))
+
+
 def test_storm_truncates_constant_quotients(tmp_path: Path) -> None:
     path = tmp_path / "rover.prism"
     path.write_text(ROVER, encoding="utf-8")
@@ -321,3 +347,64 @@ def test_storm_truncates_constant_quotients(tmp_path: Path) -> None:
     storm = {c.name: c.definition.evaluate_as_int() for c in program.constants}
     ours = build_explicit(read_program(path), {"N": "5"}).constants
     assert storm == ours == {"N": 5, "r1x": 2, "shift": -3}
+
+
+# ---- DRN files, and the counts the command line reports ------------------------------------------
+
+DRN_FILES = ["maze2_sl0.drn", "maze2_sl0_no_rew.drn"]
+
+
+def test_drn_files_are_every_drn_file(external_models: Path) -> None:
+    """The DRN files below are all of the folder's (the other formats Storm reads are the
+    PRISM files of tests/test_prism_build.py's table, which covers every one)."""
+    found = sorted(p.relative_to(external_models).as_posix()
+                   for p in external_models.rglob("*") if p.suffix.lower() == ".drn")
+    assert found == [f"storm-testfiles-pomdp/{name}" for name in DRN_FILES]
+
+
+@pytest.mark.parametrize("name", DRN_FILES)
+def test_drn_file_is_storms_model(external_models: Path, name: str) -> None:
+    """Storm's explicit files: the same states, choices, transitions and observations (in
+    Storm's state order), and the same distributions, as stormpy's own reading."""
+    path = external_models / "storm-testfiles-pomdp" / name
+    ours = read_drn(path)
+    storm = stormpy.build_model_from_drn(str(path))
+    assert (ours.num_states, ours.num_choices, len(ours.observations)) == (
+        storm.nr_states, storm.nr_choices, storm.nr_observations)
+    assert sum(len(d) for row in ours.transitions for d in row) == storm.nr_transitions
+    assert list(ours.observation) == [storm.get_observation(s) for s in range(storm.nr_states)]
+    matrix = storm.transition_matrix
+    for state in storm.states:
+        theirs = sorted(tuple(sorted((t.column, round(t.value(), 12) if callable(t.value)
+                                      else round(t.value, 12)) for t in action.transitions))
+                        for action in state.actions)
+        mine = sorted(tuple((t, round(p, 12)) for t, p in dist)
+                      for dist in ours.transitions[state.id] if dist)
+        assert mine == theirs, state.id
+    assert matrix.nr_rows == storm.nr_choices
+
+
+CLI_COUNTS = [
+    ("storm-testfiles-pomdp/maze2.prism", "sl=0.3", 'Pmax=? [ F "goal" ]'),
+    ("storm-testfiles-pomdp/simple.prism", "slippery=0.4", 'Pmax=? [ F "goal" ]'),
+    ("storm-testfiles-pomdp/refuel.prism", "N=4", 'Pmax=? [ "notbad" U "goal" ]'),
+    ("prism-examples-pomdps/simple/maze.prism", "", 'Pmax=? [ F "target" ]'),
+    ("storm-testfiles-pomdp/maze2_sl0.drn", "", 'Pmax=? [ !"bad" U "goal" ]'),
+]
+
+
+@pytest.mark.parametrize(("file", "constants", "prop"), CLI_COUNTS)
+@pytest.mark.parametrize("engine", ["explicit", "symbolic"])
+def test_reported_counts_are_storms(external_models: Path, capsys, file: str, constants: str,
+                                    prop: str, engine: str) -> None:
+    """``states``, ``choices`` and ``observations`` of ``check --json`` are those of Storm's
+    build (issue 16: the losing sink is ``sink``/``parity_states``, not a state of the model)."""
+    path = external_models / file
+    argv = ["check", str(path), "--prop", prop, "--json", "--quiet", "--engine", engine]
+    main(argv + (["--const", constants] if constants else []))
+    result = json.loads(capsys.readouterr().out)
+    storm = (stormpy.build_model_from_drn(str(path)) if path.suffix == ".drn"
+             else storm_build(path, constants, valuations=False))
+    assert (result["states"], result["choices"], result["observations"]) == (
+        storm.nr_states, storm.nr_choices, storm.nr_observations)
+    assert result["parity_states"] == result["states"] + result["sink"]

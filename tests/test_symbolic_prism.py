@@ -18,8 +18,9 @@ PRISM model and property that the other tests use:
   automaton),
 
 ``almostsure check ... --json`` must give, in every layout that applies, exactly the explicit
-engine's ``verdict``, ``method``, ``states``, ``reduced_states``, ``supports``, ``max_support``,
-``product_states``, ``product_observations`` and ``controller_nodes``, and ``controller_checked``
+engine's ``verdict``, ``method``, ``states``, ``sink``, ``parity_states``, ``reduced_states``,
+``supports``, ``max_support``, ``product_states``, ``product_observations``,
+``controller_nodes`` and ``explanation`` (of a NO), and ``controller_checked``
 true on YES (the controller is checked against the explicit build).  Layouts: *sets* only where
 the explicit method is a fast path (reach or buchi) or trivial (all priorities of one
 parity); on the general pipeline ``--layout sets`` must refuse the objective with the
@@ -65,12 +66,14 @@ LAYOUTS = ("hybrid", "full", "sets", "antichain")
 LISTING = ("hybrid", "full", "sets")
 """The layouts that list belief supports: they give the explicit engine's sizes."""
 FAST = ("reach", "buchi")
-KEYS = ("verdict", "method", "states", "reduced_states", "supports", "max_support",
-        "product_states", "product_observations", "controller_nodes", "controller_checked")
+KEYS = ("verdict", "method", "states", "sink", "parity_states", "reduced_states", "supports",
+        "max_support", "product_states", "product_observations", "controller_nodes",
+        "controller_checked", "explanation")
 REFUSAL = ("almostsure: error: the {} layout solves reachability and Buchi objectives "
            "(the (state, support) product); this objective needs recurrence guesses: use "
            "--layout hybrid or full\n")
-ANTICHAIN_KEYS = ("verdict", "method", "states", "reduced_states", "controller_checked")
+ANTICHAIN_KEYS = ("verdict", "method", "states", "sink", "parity_states", "reduced_states",
+                  "controller_checked", "explanation")
 """What the antichain layout must give as the explicit engine does (it lists no supports;
 ``controller_checked`` covers its certificate and, on models of at most
 symbolic.solver.LISTED_STATES states, its listed controller)."""
@@ -257,7 +260,7 @@ _EXPLICIT: dict[str, dict] = {}
 
 def _explicit(case: Case, argv: list[str]) -> dict:
     if case.id not in _EXPLICIT:
-        status, result, err = run_check(argv)
+        status, result, err = run_check([*argv, "--engine", "explicit"])
         assert status == (0 if result and result["verdict"] else 1), err
         assert result["controller_checked"] is (True if result["verdict"] else None)
         _EXPLICIT[case.id] = result
@@ -276,6 +279,9 @@ def test_symbolic_engine_gives_the_explicit_result(case_id: str, layout: str, tm
     external = request.getfixturevalue("external_models") if case.where == "external" else None
     argv = case_argv(case, external, tmp_path)
     expected = _explicit(case, argv)
+    if not expected["verdict"] and not case.slow:   # its explanation is replayed there
+        from test_explanations import NO_CASES
+        assert case_id in NO_CASES
     fast = expected["method"] in FAST
     symbolic = [*argv, "--engine", "symbolic"]
     if layout in ("sets", "antichain") and expected["method"] == "general":
@@ -439,7 +445,8 @@ WITH_FORMULAS = {  # PRISM and Storm let a property use the model's formula name
     "ltl": (("--ltl", "(G F inA) & (G F inC)"), ("--ltl", '(G F "inA") & (G F "inC")')),
     "parity": (("--parity", "inD ? 2 : (inC ? 1 : 3)"), ("--parity", '"inD" ? 2 : ("inC" ? 1 : 3)')),
 }
-TIMES = ("time_s", "times_s", "peak_rss_mb", "objective")
+TIMES = ("time_s", "times_s", "peak_rss_mb", "objective", "why")
+"""Keys that may differ: times, and the objective in the user's words (``why``)."""
 
 
 @pytest.mark.parametrize("name", list(WITH_FORMULAS))

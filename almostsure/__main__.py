@@ -1,0 +1,7 @@
+"""``python -m almostsure``: the command line."""
+
+import sys
+
+from almostsure import entry
+
+sys.exit(entry())
