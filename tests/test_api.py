@@ -37,7 +37,7 @@ def test_readme_example_runs(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) ->
         exec(compile(readme_example(), "README.md", "exec"), {})
     assert out.getvalue().splitlines() == [
         "True explicit reach",
-        "24 107 True",
+        "24 10 True",
         "True",
         'False no finite-memory controller satisfies !"trap" U "goal" with probability 1',
         "{'action': 'place', 'observation': 'phase=1, at_goal=false, at_trap=false'} "
@@ -104,7 +104,7 @@ def test_simulation_of_a_written_controller(tmp_path: Path) -> None:
     result = almostsure.check(str(GRID), props=str(GRID_PROPS), property="1")
     result.write(controller=str(tmp_path / "c.json"))
     run = almostsure.simulation(result.request, str(tmp_path / "c.json"))
-    assert run.witnesses(runs=50, steps=200, seed=1) == 44
+    assert run.witnesses(runs=50, steps=200, seed=1) == 50      # the goal-directed controller
     assert os.listdir(tmp_path) == ["c.json"]
 
 

@@ -16,7 +16,7 @@ from almostsure.explicit.check import check_controller
 from almostsure.explicit.controller_shrink import (PROGRESS_SHARE, minimise, node_supports, progress,
                                         shrink, weighted)
 from almostsure.explicit.simulate import simulate
-from almostsure.frontend import cli
+import almostsure.explicit.controller_shrink as controller_shrink
 from almostsure.cli import main
 from almostsure.frontend.controller_dot import controller_to_dot
 from almostsure.frontend.controller_json import controller_from_json, controller_text, read_controller
@@ -255,7 +255,7 @@ def test_limit_during_the_check_keeps_the_verdict(tmp_path: Path, capsys,
     def out_of_memory(*args, **kwargs):
         raise LimitReached("memory limit of 500 MB reached")
 
-    monkeypatch.setattr(cli, "shrink", out_of_memory)
+    monkeypatch.setattr(controller_shrink, "shrink", out_of_memory)
     out = tmp_path / "c.json"
     status = main(["check", str(YES_MODEL), "--json", "--controller", str(out),
                    "--max-memory", "500"])
