@@ -19,6 +19,7 @@ from collections import deque
 from collections.abc import Sequence
 from typing import Any
 
+from almostsure.frontend.automata.graph import strongly_connected_components
 from almostsure.frontend.ir import ExplicitPomdp
 
 from .fixpoints import Region
@@ -68,45 +69,17 @@ def _edges(g: ExplicitPomdp, sink: int | None) -> list[set[int]]:
 
 def _sccs(nodes: set[int], edges: list[set[int]]) -> list[set[int]]:
     """The strongly connected components of the graph ``edges`` restricted to ``nodes``
-    that hold a cycle (two states or more, or a self-loop); Tarjan's algorithm, iterative."""
-    index: dict[int, int] = {}
-    low: dict[int, int] = {}
-    stack: list[int] = []
-    on_stack: set[int] = set()
-    found = []
-    for root in sorted(nodes):
-        if root in index:
-            continue
-        work = [(root, iter(sorted(edges[root] & nodes)))]
-        index[root] = low[root] = len(index)
-        stack.append(root)
-        on_stack.add(root)
-        while work:
-            v, successors = work[-1]
-            for w in successors:
-                if w not in index:
-                    index[w] = low[w] = len(index)
-                    stack.append(w)
-                    on_stack.add(w)
-                    work.append((w, iter(sorted(edges[w] & nodes))))
-                    break
-                if w in on_stack:
-                    low[v] = min(low[v], index[w])
-            else:
-                work.pop()
-                if work:
-                    low[work[-1][0]] = min(low[work[-1][0]], low[v])
-                if low[v] == index[v]:
-                    component = set()
-                    while True:
-                        w = stack.pop()
-                        on_stack.discard(w)
-                        component.add(w)
-                        if w == v:
-                            break
-                    if len(component) > 1 or v in edges[v]:
-                        found.append(component)
-    return found
+    that hold a cycle (two states or more, or a self-loop), in the order Tarjan's algorithm
+    completes them (``frontend.automata.graph``)."""
+    order = sorted(nodes)
+    at = {s: i for i, s in enumerate(order)}
+    component = strongly_connected_components([[at[t] for t in sorted(edges[s] & nodes)]
+                                               for s in order])
+    groups: dict[int, set[int]] = {}
+    for i, c in enumerate(component):
+        groups.setdefault(c, set()).add(order[i])
+    return [group for _, group in sorted(groups.items())
+            if len(group) > 1 or next(iter(group)) in edges[next(iter(group))]]
 
 
 def sure_losses(g: ExplicitPomdp, sink: int | None = None) -> frozenset[int]:
