@@ -31,9 +31,9 @@ auto/explicit, and the 1-minute load average at the row's start; the Markdown he
 the machine and the load.  Needs a Python with stormpy (the rows live in a test module that
 imports it); ``--no-storm`` leaves Storm's search out.
 
-    python experiments/antichain_external.py [--timeout 60] [--storm-timeout 60] \
+    python -m experiments.antichain_external [--timeout 60] [--storm-timeout 60] \
         [--repeat 1] [--only TEXT ...] [--no-storm] [--out DIR] [--conditions TEXT]
-    python experiments/antichain_external.py --from-csv results/antichain_external.csv
+    python -m experiments.antichain_external --from-csv results/antichain_external.csv
 """
 
 from __future__ import annotations
@@ -50,11 +50,10 @@ from pathlib import Path
 from typing import Any
 
 HERE = Path(__file__).resolve().parent
-sys.path.insert(0, str(HERE))
 
-from runner import Job, Outcome, run_job  # noqa: E402
-from storm_verdicts import Instance, check_args, instances  # noqa: E402 (sets sys.path)
-from test_storm_verdicts import StormRun, storm_answers  # noqa: E402
+from experiments.runner import Job, Outcome, run_job
+from experiments.storm_verdicts import Instance, check_args, instances
+from tests.test_storm_verdicts import StormRun, storm_answers
 
 RESULTS = HERE / "results"
 NAME = "antichain_external"

@@ -1,6 +1,6 @@
 """A standing attack on the command line (issue 17): a few hundred hostile runs, each counted.
 
-    nice -n 19 python experiments/attack.py [--seed S] [--jobs J] [--only KIND] [--output NAME]
+    nice -n 19 python -m experiments.attack [--seed S] [--jobs J] [--only KIND] [--output NAME]
 
 Generates the cases of :func:`cases` (output paths, stale outputs, signals, concurrent runs,
 limit values, unbounded inputs, numbers, text and encodings, random mutations of the bundled
@@ -749,8 +749,7 @@ def limits_missed(result: Result, startup_s: float) -> list[str]:
 def make_template(work: Path) -> Path:
     """The inputs every case copies, and the complete outputs of a YES run."""
     global BLIND, CONTROLLER
-    sys.path.insert(0, str(ROOT / "tests"))
-    from test_cli_outputs import blind_model
+    from tests.test_cli_outputs import blind_model
     BLIND = blind_model(30)
     template = work / "template"
     inputs, out = template / "in", template / "out"
@@ -800,7 +799,7 @@ def report(results: list[Result], seconds: float, startup_s: float, seed: int) -
                 "traceback", "hang"]
     kinds = list(dict.fromkeys(r.case.kind for r in results))
     lines = [f"# Attack run (issue 17): {len(results)} hostile cases", "",
-             f"`python experiments/attack.py --seed {seed}`: {seconds:.0f} s on "
+             f"`python -m experiments.attack --seed {seed}`: {seconds:.0f} s on "
              f"{os.cpu_count()} cores (load average {os.getloadavg()[0]:.1f} at the end); "
              f"start-up and imports took {startup_s:.2f} s (median wall time of the runs the "
              "option parser refuses). "

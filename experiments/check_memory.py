@@ -6,7 +6,7 @@ post-processed controller: the deterministic candidate is checked, then the mini
 ``--raw-controller`` (the extracted, uniform controller checked as it is: the largest product
 chain).  ``peak_rss_mb`` is the process's VmHWM.  Writes ``results/check_memory.md``.
 
-    python experiments/check_memory.py [--timeout 300]
+    python -m experiments.check_memory [--timeout 300]
 """
 
 from __future__ import annotations
@@ -62,7 +62,7 @@ def main() -> None:
              f"{datetime.date.today()}; peak resident memory (MB) of `almostsure check` in a "
              "fresh process, explicit engine.  The machine was shared with other jobs (memory "
              "is not affected by the load, times would be).  Regenerate with "
-             "`python experiments/check_memory.py`.", "",
+             "`python -m experiments.check_memory`.", "",
              "| instance | " + " | ".join(MODES) + " | default / solver | raw / solver |",
              "|---|" + "---:|" * (len(MODES) + 2)]
     for name, argv in INSTANCES:

@@ -15,7 +15,7 @@ YES).  For each, in subprocesses with ``--timeout`` (explicit engine):
 
 Writes ``results/controllers.csv`` and ``results/controllers.md`` (medians over the rows).
 
-    python experiments/controllers.py [--timeout 120] [--only TEXT] [--skip-slow] [--runs 1000]
+    python -m experiments.controllers [--timeout 120] [--only TEXT] [--skip-slow] [--runs 1000]
 """
 
 from __future__ import annotations
@@ -57,8 +57,7 @@ def table1_instances() -> list[tuple[str, list[str], bool]]:
 
 def external_instances(skip_slow: bool) -> list[tuple[str, list[str], bool]]:
     """The third-party reachability rows we answer YES (``test_storm_verdicts.ROWS``)."""
-    sys.path[:0] = [str(ROOT), str(ROOT / "tests")]
-    from test_storm_verdicts import ROWS  # noqa: E402 - needs stormpy, as the tests do
+    from tests.test_storm_verdicts import ROWS  # needs stormpy, as the tests do
     out = []
     for row in ROWS:
         if row.ours is not True or (skip_slow and row.slow):
@@ -154,7 +153,7 @@ def write(records: list[dict], out: Path, args: argparse.Namespace) -> None:
              f"Python {platform.python_version()}; explicit engine, `--timeout "
              f"{args.timeout:g}`, simulations `--steps 200 --runs {args.runs} --seed 1`.  "
              "The machine was shared with other jobs (2 cores, 4 agents): times are "
-             "indicative only.  Regenerate with `python experiments/controllers.py`.", "",
+             "indicative only.  Regenerate with `python -m experiments.controllers`.", "",
              f"{len(yes)} YES instances with a controller; medians: uniform "
              f"{median([r['uniform'] for r in yes])} nodes, deterministic "
              f"{median([r['deterministic'] for r in yes])}, output (minimised) "

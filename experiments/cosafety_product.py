@@ -24,7 +24,7 @@ every observation-based controller (q is not observable: the observations are th
 and the almost-sure verdicts agree.  Every command of the model must carry an action (an
 unlabelled command would step without the automaton); renamed modules are refused.
 
-    python experiments/cosafety_product.py MODEL.prism --props FILE.props --property NAME \
+    python -m experiments.cosafety_product MODEL.prism --props FILE.props --property NAME \
         -o PRODUCT.prism
 """
 

@@ -1,6 +1,6 @@
 """Long differential runs: random cases through every oracle of tests/differential.py.
 
-    nice -n 19 python experiments/fuzz.py --seed S --budget SECONDS [--cases N] [--jobs J]
+    nice -n 19 python -m experiments.fuzz --seed S --budget SECONDS [--cases N] [--jobs J]
         [--dask ADDRESS] [--first I] [--storm-every K] [--output NAME]
 
 Runs cases I, I+1, ... of seed S (``differential.random_case``; the same index gives the same
@@ -35,17 +35,16 @@ from typing import Any
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
-sys.path[:0] = [str(ROOT / "tests"), str(HERE)]
 
-from differential import storm_available  # noqa: E402
-from runner import make_executor  # noqa: E402
+from tests.differential import storm_available
+from experiments.runner import make_executor
 
 RESULTS = HERE / "results"
 CASE_SECONDS = 900
 """A case (oracles and shrinking) still running after this long is abandoned as a timeout."""
 PROGRESS_SECONDS = 10.0
 LONG_BUDGET = 5400
-LONG_RUN = (f"nice -n 19 python experiments/fuzz.py --seed 2 --budget {LONG_BUDGET} "
+LONG_RUN = (f"nice -n 19 python -m experiments.fuzz --seed 2 --budget {LONG_BUDGET} "
             "--cases 100000 --jobs 2")
 """The 100,000-case run (experiments/README.md)."""
 
@@ -62,8 +61,7 @@ def run_case(seed: int, storm_every: int, index: int) -> dict[str, Any]:
     """One case in a worker: :func:`differential.check_case` as a dict, or a timeout (after
     :data:`CASE_SECONDS`, where the worker runs the case in its main thread; Dask's worker
     threads cannot take a signal, so there the case runs unlimited)."""
-    sys.path[:0] = [p for p in (str(ROOT / "tests"),) if p not in sys.path]
-    from differential import check_case  # noqa: PLC0415 - on a Dask worker, after the path
+    from tests.differential import check_case  # noqa: PLC0415 - on a Dask worker
 
     alarm = threading.current_thread() is threading.main_thread()
     if alarm:
@@ -159,7 +157,7 @@ def summary(args: argparse.Namespace, tally: Tally, elapsed: float, load: float,
                       if tally.seconds[name] else None}
                for name in sorted(set(tally.runs) | set(tally.seconds))}
     return {
-        "command": "nice -n 19 python experiments/fuzz.py " + shlex.join(sys.argv[1:]),
+        "command": "nice -n 19 python -m experiments.fuzz " + shlex.join(sys.argv[1:]),
         "seed": args.seed, "first_case": args.first, "cases": tally.cases,
         "budget_s": args.budget, "elapsed_s": round(elapsed, 1),
         "cases_per_s": round(tally.cases / elapsed, 2) if elapsed else None,

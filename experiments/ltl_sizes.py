@@ -7,7 +7,7 @@ on whether Spot is installed): our states, our number of priorities and our tran
 ``spot.translate(f, 'deterministic', 'parity min even', 'complete')`` (transition-based) and
 whether the two languages are equal.  Writes ``results/ltl_sizes.csv`` and ``.md``.
 
-    python experiments/ltl_sizes.py [--random 50] [--size 20] [--seed 2015]
+    python -m experiments.ltl_sizes [--random 50] [--size 20] [--seed 2015]
 """
 
 from __future__ import annotations
@@ -16,18 +16,17 @@ import argparse
 import csv
 import random
 import statistics
-import sys
 import time
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
 
-from almostsure.frontend.automata.hoa import write_hoa  # noqa: E402
-from almostsure.frontend.prism_ast import Name, Pos  # noqa: E402
-from almostsure.frontend.props import (And, Atom, BoolConst, Eventually, Formula, Globally, Iff,  # noqa: E402
+from almostsure.frontend.automata.hoa import write_hoa
+from almostsure.frontend.prism_ast import Name, Pos
+from almostsure.frontend.props import (And, Atom, BoolConst, Eventually, Formula, Globally, Iff,
                             Implies, Next, Not, Or, Release, StrongRelease, Until, WeakUntil,
                             Xor, parse_ltl, show_expr)
-from almostsure.frontend.ltl.translate import translate  # noqa: E402
+from almostsure.frontend.ltl.translate import translate
 
 RESULTS = HERE / "results"
 COLUMNS = ["name", "formula", "states", "priorities", "time_s", "spot_states", "spot_sets",
@@ -113,7 +112,7 @@ def write_results(rows: list[dict[str, object]], args: argparse.Namespace,
         writer.writeheader()
         writer.writerows(rows)
     lines = ["# LTL to DPA: our translator's sizes, and Spot's", "",
-             f"`python experiments/ltl_sizes.py --random {args.random} --size {args.size} "
+             f"`python -m experiments.ltl_sizes --random {args.random} --size {args.size} "
              f"--seed {args.seed}`; times are medians of 3 runs in one process. "
              f"Spot: {spot_version or 'not installed'} (transition-based, "
              "`'deterministic', 'parity min even', 'complete'`).", ""]

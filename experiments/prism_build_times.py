@@ -12,7 +12,7 @@ avoid.nm's observables "dir"/"dir2" are renamed (Storm refuses observables named
 variables) and PRISM's guess tests get their observables block first (Storm refuses it after
 the module).  Writes ``results/prism_build_times.csv`` and ``.md``.
 
-    python experiments/prism_build_times.py [--timeout 120] [--repeat 3]
+    python -m experiments.prism_build_times [--timeout 120] [--repeat 3]
 """
 
 from __future__ import annotations
@@ -28,7 +28,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from runner import OK, TIMEOUT, last_line, run_process
+from experiments.runner import OK, TIMEOUT, last_line, run_process
 
 HERE = Path(__file__).resolve().parent
 MODELS = HERE.parents[1] / "shared" / "external-models"
@@ -198,7 +198,7 @@ def write_tables(records: list[dict[str, object]], args: argparse.Namespace,
         "# Build times of the explicit PRISM builder (and Storm's)",
         "",
         f"Medians of {args.repeat} runs per instance, one subprocess each (timeout "
-        f"{args.timeout:g} s), `python experiments/prism_build_times.py`; Python "
+        f"{args.timeout:g} s), `python -m experiments.prism_build_times`; Python "
         f"{platform.python_version()}, lark {_lark_version()}, stormpy "
         f"{_stormpy_version() or 'not installed'}. grammar_s: loading the grammar and making "
         "the LALR tables, once per process (measured on a one-line model); parse_s, build_s: "

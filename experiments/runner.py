@@ -18,7 +18,7 @@ subprocess there; workers must see the repository and the model files at the sam
 experiments/fuzz.py runs its random cases through the same executors (a pool of forked
 processes there, since a case is Python work, not a subprocess).
 
-    from runner import Job, add_arguments, limits_from_args, make_executor, run_jobs
+    from experiments.runner import Job, add_arguments, limits_from_args, make_executor, run_jobs
     jobs = [Job("shuttle", Path("models/prism/shuttle.prism"), ("--parity", "...")), ...]
     outcomes = run_jobs(jobs, repeat=3, executor=make_executor(jobs=2))
     outcomes[0].status, outcomes[0].result["verdict"], outcomes[0].time_s

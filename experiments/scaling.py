@@ -30,10 +30,10 @@ peak memory, BDD nodes, antichain elements and peak blocks), ``scaling.png`` (ti
 states, log-log) and ``scaling_largest.png`` (the largest instance solved, per family and
 engine).
 
-    python experiments/scaling.py [--timeout 600] [--families grid,lamps] [--repeat 1] \
+    python -m experiments.scaling [--timeout 600] [--families grid,lamps] [--repeat 1] \
         [--engines explicit,symbolic,antichain] [--first K] [--storm --storm-timeout 600] \
         [--out DIR]
-    python experiments/scaling.py --from-csv results/scaling.csv --storm --storm-timeout 600
+    python -m experiments.scaling --from-csv results/scaling.csv --storm --storm-timeout 600
 """
 
 from __future__ import annotations
@@ -50,8 +50,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from plot import largest_solved, time_vs_size
-from runner import Job, run_job
+from experiments.plot import largest_solved, time_vs_size
+from experiments.runner import Job, run_job
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
@@ -158,8 +158,7 @@ def engines_for(instance: Instance, args: argparse.Namespace) -> list[str]:
 
 def storm_record(instance: Instance, path: Path, timeout: float) -> dict[str, Any]:
     """Storm's almost-sure policy search on the instance (reachability families only)."""
-    sys.path.insert(0, str(ROOT / "tests"))
-    from test_storm_verdicts import Row, StormRun, storm_answers   # noqa: E402 (needs pytest)
+    from tests.test_storm_verdicts import Row, StormRun, storm_answers   # (needs pytest)
 
     row = Row(path.name, "", instance.storm_prop, True, True, None, "")
     start = time.perf_counter()

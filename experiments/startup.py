@@ -4,7 +4,7 @@ example, each run ``--runs`` times in a fresh process; medians (and min/max) are
 experiments/results/startup.md beside the goals of issue 15 (--help under 0.3 s, the
 example's check under 1 s).
 
-    python experiments/startup.py [--runs 9] [--out experiments/results/startup.md]
+    python -m experiments.startup [--runs 9] [--out experiments/results/startup.md]
 """
 
 from __future__ import annotations

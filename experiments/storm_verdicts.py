@@ -26,9 +26,9 @@ does not (no, or no answer within its limit), our checked controller is written 
 Writes ``results/storm_verdicts.csv`` and ``.md``; the last column says whether everything
 observed equals the pinned row.  Needs a Python with stormpy (and pytest, for the import).
 
-    python experiments/storm_verdicts.py [--storm-timeout 60] [--timeout 600] [--only TEXT]
+    python -m experiments.storm_verdicts [--storm-timeout 60] [--timeout 600] [--only TEXT]
         [--group all|external|table1]
-    python experiments/storm_verdicts.py --timeouts-only --storm-timeout 300 \
+    python -m experiments.storm_verdicts --timeouts-only --storm-timeout 300 \
         --output storm_verdicts_timeouts_300s
 """
 
@@ -42,7 +42,6 @@ import platform
 import re
 import shutil
 import statistics
-import sys
 import tempfile
 from collections.abc import Iterator
 from pathlib import Path
@@ -50,13 +49,12 @@ from typing import NamedTuple
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
-sys.path[:0] = [str(ROOT / "tests")]
 
-from test_storm_table1 import TABLE1_ROWS, storm_input, storm_row  # noqa: E402
-from test_storm_verdicts import (CAV21_STORM_LOG, REFUSED, ROWS, TIMEOUT,  # noqa: E402
+from tests.test_storm_table1 import TABLE1_ROWS, storm_input, storm_row
+from tests.test_storm_verdicts import (CAV21_STORM_LOG, REFUSED, ROWS, TIMEOUT,
                                  Row, StormRun, storm_answers, storm_path)
 
-from runner import TIMEOUT as RUN_TIMEOUT, Job, run_check  # noqa: E402
+from experiments.runner import TIMEOUT as RUN_TIMEOUT, Job, run_check
 
 MODELS = ROOT.parent / "shared" / "external-models"
 RESULTS = HERE / "results"

@@ -15,7 +15,7 @@ engine), ``table1.md`` (times and verdicts, totals, sizes) and ``table1_time_vs_
 reachability and Buchi objectives: on the rows whose objective needs the general pipeline
 the tool refuses it and the cell says ``n/a``.
 
-    python experiments/table1.py [--timeout 60] [--memory-mb 8000] [--repeat 3] [--jobs N]
+    python -m experiments.table1 [--timeout 60] [--memory-mb 8000] [--repeat 3] [--jobs N]
         [--dask ADDRESS] [--rows TEXT ...] [--engines explicit,symbolic,antichain]
         [--inputs pps,prism] [--out DIR]
 """
@@ -35,10 +35,9 @@ from pathlib import Path
 from typing import Any
 
 HERE = Path(__file__).resolve().parent
-sys.path.insert(0, str(HERE))
 
-import plot  # noqa: E402
-from runner import ROOT, Job, Outcome, add_arguments, executor_from_args, run_jobs  # noqa: E402
+from experiments import plot
+from experiments.runner import ROOT, Job, Outcome, add_arguments, executor_from_args, run_jobs
 
 ROWS_FILE = HERE / "table1_rows.csv"
 PPS_DIR = ROOT.parent / "shared" / "external-models" / "pps-icra15"

@@ -73,7 +73,7 @@ from almostsure.frontend.pps import read_pps
 from almostsure.frontend.prism_ast import LabelRef, Pos
 from almostsure.frontend.props import (And, Atom, BoolConst, Eventually, Formula, Globally, Iff, Implies,
                             Next, Not, Or, Release, StrongRelease, Until, WeakUntil, Xor, show)
-from mdp_oracle import mdp_parity_wins
+from tests.mdp_oracle import mdp_parity_wins
 from almostsure.symbolic.solver import solve_symbolic
 from almostsure.symbolic.solver import LAYOUTS as SOLVER_LAYOUTS
 from almostsure.symbolic.layouts import GUESS_LAYOUTS
@@ -467,7 +467,7 @@ def prism_text(g: ExplicitPomdp, target: Collection[int]) -> str:
 
 def _storm(g: ExplicitPomdp, target: frozenset[int]) -> Answer:
     """Storm's search, region and exact MDP value on ``g`` as a reachability POMDP."""
-    from test_storm_verdicts import Row, StormRun  # noqa: PLC0415 - needs stormpy
+    from tests.test_storm_verdicts import Row, StormRun  # noqa: PLC0415 - needs stormpy
 
     prop = 'Pmax=? [ F "goal" ]'
     with tempfile.TemporaryDirectory() as folder:

@@ -20,7 +20,7 @@ from pathlib import Path
 
 import pytest
 
-from differential import random_case
+from tests.differential import random_case
 from almostsure.explicit.check import check_controller
 from almostsure.frontend.priorities import normalise
 from almostsure.explicit.solver import fast_path, solve

@@ -14,7 +14,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from conftest import external_models_dir
+from tests.conftest import external_models_dir
 from almostsure.frontend.automata.cleanup import (collapse_sinks, compress_priorities,
                                        merge_equivalent_states, minimize, reachable_part)
 from almostsure.frontend.automata.emerson_lei import (AndAcc, ELAutomaton, FalseAcc, Fin, Inf, OrAcc,

@@ -6,7 +6,7 @@ from collections.abc import Iterable
 
 import pytest
 
-from examples import EXAMPLES
+from tests.examples import EXAMPLES
 from almostsure.explicit.bruteforce import (action_supports, belief_support_controllers, belief_supports,
                                  find_winning_controller, observation_memoryless_controllers,
                                  two_node_controllers)

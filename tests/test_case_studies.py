@@ -45,7 +45,7 @@ from almostsure.cli import main
 from almostsure.frontend.pps import read_pps
 from almostsure.frontend.prism_parser import read_program
 from almostsure.frontend.props import parse_ltl
-from test_table1 import VERDICTS as PPS_VERDICTS
+from tests.test_table1 import VERDICTS as PPS_VERDICTS
 
 ROOT = Path(__file__).resolve().parents[1]
 PRISM = ROOT / "models" / "prism"

@@ -9,7 +9,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from conftest import external_models_dir
+from tests.conftest import external_models_dir
 from almostsure.frontend.cassandra import parse_cassandra, read_cassandra
 from almostsure.frontend.errors import InputError
 from almostsure.frontend.ir import ExplicitModel

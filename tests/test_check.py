@@ -7,7 +7,7 @@ from collections.abc import Iterable, Sequence
 
 import pytest
 
-from examples import EXAMPLES
+from tests.examples import EXAMPLES
 from almostsure.explicit.check import CheckResult, check_controller
 from almostsure.frontend.ir import Controller, ExplicitPomdp
 

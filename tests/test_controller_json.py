@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from examples import EXAMPLES
+from tests.examples import EXAMPLES
 from almostsure.explicit.solver import solve
 from almostsure.frontend.controller_json import (FORMAT, controller_from_json, controller_text,
                                       controller_to_json, read_controller)

@@ -17,8 +17,8 @@ from pathlib import Path
 
 import pytest
 
-import differential
-from differential import (CaseResult, check_case, check_pomdp, is_fully_observable, pps_text,
+from tests import differential
+from tests.differential import (CaseResult, check_case, check_pomdp, is_fully_observable, pps_text,
                           random_case, read_reproducer, reachable_part, shrink, storm_available,
                           storm_case)
 from almostsure.explicit.solver import solve

@@ -15,12 +15,12 @@ from pathlib import Path
 
 import pytest
 
-import fuzz
-import runner
-import scaling
-import table1
-from test_case_studies import DIRECT, MODELS, OBJECTIVES, SHUTTLE_PARITY, SHUTTLES
-from test_models_scaling import ROCK_PARITY, ROCKSAMPLE
+from experiments import fuzz
+from experiments import runner
+from experiments import scaling
+from experiments import table1
+from tests.test_case_studies import DIRECT, MODELS, OBJECTIVES, SHUTTLE_PARITY, SHUTTLES
+from tests.test_models_scaling import ROCK_PARITY, ROCKSAMPLE
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -40,10 +40,10 @@ def _symbolic_expected(record: dict[str, str]) -> None:
 
 
 def test_table1_end_to_end(tmp_path: Path, external_models: Path) -> None:
-    command = [sys.executable, str(ROOT / "experiments" / "table1.py"), "--repeat", "1",
+    command = [sys.executable, "-m", "experiments.table1", "--repeat", "1",
                "--jobs", "2", "--timeout", "30", "--rows", "Space Shuttle small",
                "--rows", "Hallway liveness", "--out", str(tmp_path)]
-    proc = subprocess.run(command, capture_output=True, text=True, timeout=180)
+    proc = subprocess.run(command, capture_output=True, text=True, timeout=180, cwd=ROOT)
     assert proc.returncode == 0, proc.stderr
     assert "[12/12]" in proc.stderr
     records = list(csv.DictReader((tmp_path / "table1.csv").open(encoding="utf-8")))
@@ -109,7 +109,7 @@ def test_scaling_obstacles_are_seeded_and_inside() -> None:
 def test_antichain_external_on_one_row(tmp_path: Path, external_models: Path) -> None:
     """One small row with the four engines and Storm's search; the tables again from the CSV."""
     pytest.importorskip("stormpy")
-    import antichain_external  # noqa: PLC0415 (imports the Storm tests' rows)
+    from experiments import antichain_external  # noqa: PLC0415 (imports the Storm tests' rows)
 
     out = ["--out", str(tmp_path)]
     assert antichain_external.main(["--only", "prism-tests-pomdps/guess.prism", "--timeout",

@@ -27,7 +27,7 @@ from pathlib import Path
 
 import pytest
 
-import test_symbolic_prism as suite
+from tests import test_symbolic_prism as suite
 from almostsure.frontend.objectives import SINK
 from almostsure.explicit.explain import explain_no, sure_losses
 from almostsure.symbolic.compile import compile_explicit

@@ -28,13 +28,13 @@ from pathlib import Path
 
 import pytest
 
-import test_case_studies as case_studies
+from tests import test_case_studies as case_studies
 from almostsure.frontend.state_expressions import state_priorities
 from almostsure.explicit.prism_build import build_explicit
 from almostsure.frontend.pps import read_pps
 from almostsure.frontend.prism_parser import read_program
 from almostsure.frontend.props import parse_ltl
-from test_table1 import VERDICTS as PPS_VERDICTS
+from tests.test_table1 import VERDICTS as PPS_VERDICTS
 
 ROOT = Path(__file__).resolve().parents[1]
 PRISM = ROOT / "models" / "prism"

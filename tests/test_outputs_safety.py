@@ -32,8 +32,8 @@ from almostsure.cli import main
 from almostsure.frontend.exits import Terminated
 from almostsure.frontend.limits import LimitReached, Limits
 from almostsure.frontend.outputs import OutputSet
-from test_bad_inputs import GENERATED_TEXT
-from test_cli_outputs import blind_model
+from tests.test_bad_inputs import GENERATED_TEXT
+from tests.test_cli_outputs import blind_model
 
 ROOT = Path(__file__).resolve().parents[1]
 YES = ROOT / "models" / "pps" / "learn_then_exploit.txt"

@@ -82,8 +82,8 @@ def test_local_folders_do_not_shadow_the_package(tmp_path: Path) -> None:
 
 def test_startup_benchmark_writes_its_table(tmp_path: Path) -> None:
     out = tmp_path / "startup.md"
-    done = subprocess.run([sys.executable, str(ROOT / "experiments" / "startup.py"), "--runs",
-                           "1", "--out", str(out)], capture_output=True, text=True, timeout=300)
+    done = subprocess.run([sys.executable, "-m", "experiments.startup", "--runs", "1", "--out",
+                           str(out)], capture_output=True, text=True, timeout=300, cwd=ROOT)
     assert done.returncode in (0, 1), done.stderr
     rows = [line.split(" | ")[0] for line in out.read_text().splitlines() if line.startswith("| `")]
     assert rows == ["| `almostsure --help`", "| `almostsure check --help`",

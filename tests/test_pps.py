@@ -8,7 +8,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from conftest import external_models_dir
+from tests.conftest import external_models_dir
 from almostsure.frontend.errors import InputError
 from almostsure.frontend.ir import ExplicitPomdp
 from almostsure.frontend.pps import parse_pps, read_pps

@@ -9,7 +9,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from conftest import external_models_dir
+from tests.conftest import external_models_dir
 from almostsure.explicit.prism_build import BuildResult, build_explicit
 from almostsure.frontend.constants import parse_constants
 from almostsure.frontend.errors import InputError

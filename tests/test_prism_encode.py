@@ -16,7 +16,7 @@ from almostsure.frontend.prism_ast import LabelRef, Pos
 from almostsure.frontend.prism_parser import parse_program, read_program
 from almostsure.symbolic.model import SymbolicModel
 from almostsure.symbolic.prism_encode import NodeLimitReached, encode_prism
-from test_prism_build import (BASE, EXPECTED, LARGER, REFUSED, STORM_DIALECT, SYNC, TINY,
+from tests.test_prism_build import (BASE, EXPECTED, LARGER, REFUSED, STORM_DIALECT, SYNC, TINY,
                               test_error_message)
 
 DECODE_LIMIT = 5000

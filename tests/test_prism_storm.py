@@ -41,7 +41,7 @@ from almostsure.frontend.drn import read_drn
 from almostsure.frontend.errors import InputError
 from almostsure.frontend.ir import ExplicitModel
 from almostsure.frontend.prism_parser import parse_program, read_program
-from test_prism_build import (EXPECTED, LARGER, MODULO_ERRORS, REFUSED, ROVER, STORM_DIALECT,
+from tests.test_prism_build import (EXPECTED, LARGER, MODULO_ERRORS, REFUSED, ROVER, STORM_DIALECT,
                               SYNC, _MODULO_MODEL)
 
 stormpy = pytest.importorskip("stormpy")

@@ -12,13 +12,13 @@ from dataclasses import replace
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from differential import fully_observable, pomdps
+from tests.differential import fully_observable, pomdps
 from almostsure.explicit.bruteforce import find_winning_controller
 from almostsure.explicit.check import check_controller
 from almostsure.frontend.priorities import normalise
 from almostsure.explicit.solver import fast_path, solve
 from almostsure.frontend.ir import ExplicitPomdp
-from mdp_oracle import mdp_parity_wins
+from tests.mdp_oracle import mdp_parity_wins
 
 SETTINGS = settings(max_examples=150, deadline=None, derandomize=True,
                     suppress_health_check=[HealthCheck.too_slow])

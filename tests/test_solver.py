@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from examples import EXAMPLES, pomdp_from_table
+from tests.examples import EXAMPLES, pomdp_from_table
 from almostsure.explicit.check import check_controller
 from almostsure.explicit.cobuchi import INFINITE_LEVEL, parity_to_cobuchi
 from almostsure.frontend.priorities import PriorityClass, classify, normalise, reduced_size

@@ -38,9 +38,9 @@ import pytest
 
 from almostsure.frontend.errors import InputError
 from almostsure.frontend.props import parse_ltl
-from cosafety_product import REACH_ACCEPT, product_text, write_product
-from test_symbolic_prism import run_check
-from test_storm_verdicts import (REFUSED, TEST_STORM_SECONDS, TIMEOUT, Row, StormRun,
+from experiments.cosafety_product import REACH_ACCEPT, product_text, write_product
+from tests.test_symbolic_prism import run_check
+from tests.test_storm_verdicts import (REFUSED, TEST_STORM_SECONDS, TIMEOUT, Row, StormRun,
                                  our_result, storm_answers)
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -215,10 +215,10 @@ def test_storm_verdicts_script_lists_a_case_storm_does_not_answer(tmp_path: Path
     """experiments/storm_verdicts.py end to end on one row: Maze C sequencing, where Storm's
     search gets 2 s (it needs more than a minute) and we say yes: the row is counted as "no
     answer" and our controller, written next to the table, passes ``almostsure verify``."""
-    command = [sys.executable, str(ROOT / "experiments" / "storm_verdicts.py"), "--group",
+    command = [sys.executable, "-m", "experiments.storm_verdicts", "--group",
                "table1", "--only", "mazeC.prism x sequencing", "--storm-timeout", "2",
                "--timeout", "60", "--out", str(tmp_path), "--output", "t"]
-    proc = subprocess.run(command, capture_output=True, text=True, timeout=180)
+    proc = subprocess.run(command, capture_output=True, text=True, timeout=180, cwd=ROOT)
     assert proc.returncode == 0, proc.stderr
     with open(tmp_path / "t.csv", encoding="utf-8") as f:
         (record,) = csv.DictReader(f)

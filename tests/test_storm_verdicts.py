@@ -92,7 +92,7 @@ from typing import Any, NamedTuple
 import pytest
 
 from almostsure.cli import main as cli_main
-from test_prism_storm import (_OBSERVABLES_LAST, _avoid_without_clashes, _observables_first,
+from tests.test_prism_storm import (_OBSERVABLES_LAST, _avoid_without_clashes, _observables_first,
                               storm_program)
 
 stormpy = pytest.importorskip("stormpy")

@@ -13,7 +13,7 @@ from pathlib import Path
 import pytest
 from hypothesis import HealthCheck, given, settings
 
-from examples import EXAMPLES
+from tests.examples import EXAMPLES
 from almostsure.explicit import cobuchi as explicit_cobuchi
 from almostsure.explicit import fixpoints as explicit_fixpoints
 from almostsure.explicit import product as explicit_product
@@ -34,8 +34,8 @@ from almostsure.frontend.methods import NotApplicable
 from almostsure.symbolic.solver import solve_symbolic
 from almostsure.symbolic.layouts import GUESS_LAYOUTS
 from almostsure.symbolic.supports import LAYOUTS, layout, reachable_states
-from test_random import pomdps
-from test_table1 import ROWS, VERDICTS
+from tests.test_random import pomdps
+from tests.test_table1 import ROWS, VERDICTS
 
 SIZES = ("states", "reduced_states", "supports", "max_support", "product_states",
          "controller_nodes")

@@ -46,16 +46,16 @@ from typing import NamedTuple
 
 import pytest
 
-import test_bad_inputs as bad_inputs
-import test_case_studies as case_studies
-import test_determinism as determinism
-import test_models_scaling as scaling
-import test_prism_build as build_tests
+from tests import test_bad_inputs as bad_inputs
+from tests import test_case_studies as case_studies
+from tests import test_determinism as determinism
+from tests import test_models_scaling as scaling
+from tests import test_prism_build as build_tests
 from almostsure.cli import main
-from test_cli_formats import CORRIDOR
+from tests.test_cli_formats import CORRIDOR
 
 try:   # the rows need stormpy only to run Storm; without it they are not collected
-    from test_storm_verdicts import ROWS as STORM_ROWS
+    from tests.test_storm_verdicts import ROWS as STORM_ROWS
 except pytest.skip.Exception:  # pragma: no cover - stormpy missing
     STORM_ROWS = ()
 
@@ -280,7 +280,7 @@ def test_symbolic_engine_gives_the_explicit_result(case_id: str, layout: str, tm
     argv = case_argv(case, external, tmp_path)
     expected = _explicit(case, argv)
     if not expected["verdict"] and not case.slow:   # its explanation is replayed there
-        from test_explanations import NO_CASES
+        from tests.test_explanations import NO_CASES
         assert case_id in NO_CASES
     fast = expected["method"] in FAST
     symbolic = [*argv, "--engine", "symbolic"]

@@ -8,7 +8,7 @@ Storm runs on the reachability ones when stormpy is installed.
 
 from __future__ import annotations
 
-from differential import check_pomdp, read_reproducer, reproducers, storm_available
+from tests.differential import check_pomdp, read_reproducer, reproducers, storm_available
 
 
 def test_every_reproducer_shows_no_disagreement() -> None:

@@ -1,0 +1,1 @@
+"""Benchmarks and result writers; run each as ``python -m experiments.NAME`` from the repository."""

@@ -1,0 +1,1 @@
+"""The test suite (pytest); helpers shared with experiments/ are imported as ``tests.NAME``."""

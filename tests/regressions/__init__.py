@@ -1,0 +1,1 @@
+"""Reproducers of past disagreements, replayed by a test."""
