@@ -111,8 +111,15 @@ def peak_resident_mb() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
 
 
+REPEAT_SECONDS = 0.5
+"""A limit's signal is sent again this often (the timer repeats, the watchdog keeps
+polling) until the run leaves the limits: Python ignores an exception raised while it runs
+a finalizer (a BDD freed by the garbage collector, say), so one signal may be lost."""
+
+
 class Limits:
-    """Context manager enforcing the limits (None means no limit)."""
+    """Context manager enforcing the limits (None means no limit); the signal of a limit
+    that is reached repeats until the block is left (:data:`REPEAT_SECONDS`)."""
 
     def __init__(self, timeout: float | None, max_memory_mb: int | None,
                  max_nodes: int | None = None,
@@ -127,7 +134,7 @@ class Limits:
     def __enter__(self) -> "Limits":
         if self.timeout is not None:
             signal.signal(signal.SIGALRM, self._raise(f"time limit of {self.timeout:g} s"))
-            signal.setitimer(signal.ITIMER_REAL, self.timeout)
+            signal.setitimer(signal.ITIMER_REAL, self.timeout, REPEAT_SECONDS)
         if self.max_memory_mb is not None:
             signal.signal(signal.SIGUSR1, self._raise(f"memory limit of {self.max_memory_mb} MB"))
             textfile.BETWEEN_CHUNKS.append(self._check_memory)
@@ -160,10 +167,12 @@ class Limits:
         return handler
 
     def _watch(self) -> None:
-        while not self._stop.wait(POLL_SECONDS):
+        wait = POLL_SECONDS
+        while not self._stop.wait(wait):
+            wait = POLL_SECONDS
             if self.max_memory_mb is not None and resident_mb() > self.max_memory_mb:
                 os.kill(os.getpid(), signal.SIGUSR1)
-                return
-            if self.max_nodes is not None and self.live_nodes() > self.max_nodes:
+                wait = REPEAT_SECONDS                       # then again, if still above
+            elif self.max_nodes is not None and self.live_nodes() > self.max_nodes:
                 os.kill(os.getpid(), signal.SIGUSR2)
-                return
+                wait = REPEAT_SECONDS

@@ -15,6 +15,7 @@ from pathlib import Path
 import pytest
 
 from almostsure.cli import main
+from almostsure.frontend.limits import LimitReached, Limits
 
 ROOT = Path(__file__).resolve().parents[1]
 PROPS = ROOT / "models" / "prism" / "unknown_grid.props"
@@ -107,3 +108,23 @@ def test_cudd_has_the_memory_limit_too() -> None:
                 clause |= bdd.var(f"x{rng.randrange(60)}") & bdd.var(f"y{rng.randrange(60)}")
             conjunction &= clause | bdd.var(f"x{k % 60}")
     assert str(stop.value) == "memory limit of 20 MB reached (CUDD could not allocate)"
+
+
+def test_a_lost_time_limit_signal_comes_again() -> None:
+    """Python ignores an exception raised while it runs a finalizer: the limit's signal
+    repeats every REPEAT_SECONDS until the block is left, so one lost stop is not the last."""
+    from almostsure.frontend.limits import REPEAT_SECONDS
+    stops = []
+    began = time.perf_counter()
+    with pytest.raises(LimitReached, match="time limit of 0.2 s reached"):
+        with Limits(0.2, None):
+            while True:
+                try:
+                    while True:
+                        time.sleep(0.001)
+                except LimitReached:
+                    if stops:
+                        raise
+                    stops.append(time.perf_counter() - began)   # swallowed, as in a finalizer
+    assert 0.15 < stops[0] < 0.5
+    assert time.perf_counter() - began < 0.2 + REPEAT_SECONDS + 0.5
