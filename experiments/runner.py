@@ -173,7 +173,14 @@ def run_process(argv: Sequence[str], *, timeout_s: float | None, memory_mb: int 
     wall = time.perf_counter() - start
     if proc.returncode in ok_codes:
         return Process(OK, proc.returncode, out, err, wall)
+    if proc.returncode == UNCHECKED:        # the verdict, but a limit stopped its check: the
+        return Process(_failure(out, proc.returncode), proc.returncode, out, err, wall)
     return Process(_failure(err, proc.returncode), proc.returncode, out, err, wall)
+
+
+UNCHECKED = 5
+"""``check``'s exit status when a limit stopped the independent check of a YES (the JSON's
+``check_stopped`` names the limit): the run counts as stopped by that limit."""
 
 
 def last_line(text: str) -> str:
